@@ -16,6 +16,11 @@ one ``httpx.Client`` each):
   each time: a rescue plus the file) and ``GET /vendor/plotly.min.js`` gzipped (compressed
   once, then from memory).
 
+Then the dashboard's default request (``physical``, 50 draws, every method, a new seed each time)
+with 1 and 8 clients, on a server with ``HOMEWIND_ANALYSIS_ISOLATION=thread`` (the baseline: the
+analyses on threads of the server, as before the worker processes) and on one with ``process``
+(the default), one after the other on the same machine: p50/p95 and the throughput ratio.
+
 It also prints the bytes on the wire of one rescue response (default request, 100 draws)
 with and without gzip.
 
@@ -51,13 +56,13 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_server(data_dir: Path) -> tuple[subprocess.Popen, str]:
+def start_server(data_dir: Path, env: dict | None = None) -> tuple[subprocess.Popen, str]:
     port = free_port()
     exe = Path(sys.executable).parent / "homewind"
     proc = subprocess.Popen(
         [str(exe), "serve", "--host", "127.0.0.1", "--port", str(port), "--data-dir", str(data_dir),
          "--log-level", "warning"],
-        cwd=REPO, env=os.environ.copy(),
+        cwd=REPO, env={**os.environ, **(env or {})},
     )  # fmt: skip
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 180
@@ -100,12 +105,48 @@ def measure(url: str, clients: int, requests: int, call) -> dict:
     }
 
 
+DASHBOARD = {"preset": "physical", "draws": 50}
+
+
+def isolation_compare(requests: int) -> list[dict]:
+    """The dashboard's default rescue, 1 and 8 clients, on a thread- and on a process-isolated server."""
+    rows = []
+    for isolation in ("thread", "process"):
+        data = Path(tempfile.mkdtemp(prefix="homewind-bench-"))
+        proc, url = start_server(data, {"HOMEWIND_ANALYSIS_ISOLATION": isolation})
+        try:
+            fid = next(f["id"] for f in httpx.get(url + "/api/flights").json()["flights"] if f["name"] == "survey")
+            for warm in range(4):  # both workers warm (imports, the flight cache)
+                httpx.post(f"{url}/api/flights/{fid}/rescue", json={**DASHBOARD, "seed": 90 + warm}, timeout=600)
+            for clients in (1, 8):
+                n = max(requests, clients * 4)
+                r = measure(url, clients, n, lambda c, i, k=clients, f=fid: c.post(
+                    f"/api/flights/{f}/rescue", json={**DASHBOARD, "seed": 100 * k + i}))  # fmt: skip
+                rows.append({"isolation": isolation, **r})
+        finally:
+            proc.terminate()
+            proc.wait(30)
+            shutil.rmtree(data, ignore_errors=True)
+    print("dashboard default rescue (physical, 50 draws, every method), survey sample:")
+    print(f"{'isolation':10} {'clients':>7} {'n':>5} {'p50 ms':>9} {'p95 ms':>9} {'req/s':>8}")
+    for r in rows:
+        print(f"{r['isolation']:10} {r['clients']:7d} {r['requests']:5d} {r['p50_ms']:9.1f} {r['p95_ms']:9.1f} "
+              f"{r['throughput_rps']:8.2f}")  # fmt: skip
+    by = {(r["isolation"], r["clients"]): r for r in rows}
+    for clients in (1, 8):
+        ratio = by[("process", clients)]["throughput_rps"] / by[("thread", clients)]["throughput_rps"]
+        print(f"  {clients} client(s): process / thread throughput {ratio:.2f}x")
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--requests", type=int, default=16, help="rescue requests per (case, clients) run")
     ap.add_argument("--series-requests", type=int, default=64)
     ap.add_argument("--json", type=Path, default=REPO / "artefacts" / "bench_api.json")
+    ap.add_argument("--dashboard-requests", type=int, default=32, help="per (isolation, clients) run")
     args = ap.parse_args(argv)
+    isolation = isolation_compare(args.dashboard_requests)
 
     data = Path(tempfile.mkdtemp(prefix="homewind-bench-"))
     proc, url = start_server(data)
@@ -152,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"goal p95 < {GOAL_P95_MS:.0f} ms at 1 client (cold rescue): {verdict} ({cold1['p95_ms']} ms)")
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"survey_samples": survey["samples"], "cpu_count": os.cpu_count(),
-                                         "results": rows, "rescue_wire_bytes": wire}, indent=2) + "\n")  # fmt: skip
+                                         "results": rows, "rescue_wire_bytes": wire,
+                                         "dashboard_default": isolation}, indent=2) + "\n")  # fmt: skip
     finally:
         proc.terminate()
         proc.wait(30)

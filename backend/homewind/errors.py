@@ -8,10 +8,24 @@ Only the API layer knows HTTP. The mapping it applies is:
 from __future__ import annotations
 
 
+def _rebuild(cls: type, message: str, state: dict) -> HomewindError:
+    err = cls.__new__(cls)
+    Exception.__init__(err, message)
+    err.__dict__.update(state)
+    return err
+
+
 class HomewindError(Exception):
-    """Base class of every error Homewind raises on purpose (never a bug)."""
+    """Base class of every error Homewind raises on purpose (never a bug).
+
+    Picklable with every attribute (``file``, ``line``, ``field``, ...): an analysis that fails in
+    a worker process reaches the API layer as the same error, with the same status and body.
+    """
 
     code = "homewind_error"
+
+    def __reduce__(self):
+        return _rebuild, (type(self), str(self), dict(self.__dict__))
 
     def to_dict(self) -> dict:
         """The body of the ``error`` object in API responses."""

@@ -246,15 +246,29 @@ def test_slow_analysis_is_504(make_client):
     # parsing goes through the same pool: the upload itself times out
     e = err(c.post("/api/flights", files={"log": ("calm.csv", sample_file("calm"))}), 504, "analysis_timeout")
     assert "HOMEWIND_ANALYSIS_TIMEOUT_S" in e["message"] and "0.001 s" in e["message"]
+    assert "smaller file" in e["message"] and "draws" not in e["message"]  # an upload has no draws to cut
 
 
 def test_work_past_the_ceiling_is_refused_before_it_runs(make_client, sample_library):
-    c = make_client(library=sample_library, analysis_max_element_steps=100)  # one draw of replay here is ~700 element-steps
+    c = make_client(library=sample_library, max_work=100)  # one draw of replay here is ~700 element-steps
     fid = sample_ids(c)["calm"]
     e = err(c.post(f"/api/flights/{fid}/rescue", json=FAST), 422, "invalid_request")
-    assert e["field"] == "draws" and "element-steps" in e["message"]
+    assert e["field"] == "draws" and "element-steps" in e["message"] and "HOMEWIND_MAX_WORK" in e["message"]
     # the server keeps serving what fits: reading the flight simulates nothing
     assert c.get(f"/api/flights/{fid}").status_code == 200
+
+
+def test_a_run_too_long_for_its_step_is_refused_naming_dt_s(lib_client):
+    # the reproduction: 2000 draws at dt_s 0.01 with a day of t_max_s used to allocate gigabytes,
+    # then compute for an hour after its 504; one return of 8.6 M steps is now refused up front
+    fid = sample_ids(lib_client)["calm"]
+    req = {"preset": "stress", "draws": 2000, "overrides": {"dt_s": 0.01, "t_max_s": 86400,
+                                                           "wind_north": 20.0, "wind_east": 0.0}}
+    e = err(lib_client.post(f"/api/flights/{fid}/rescue", json=req), 422, "invalid_request")
+    assert e["field"] == "dt_s" and "t_max_s" in e["message"] and "8.64e+06 steps" in e["message"]
+    for kind in ("sweep", "loss-sweep"):  # every door of the simulator
+        got = lib_client.post(f"/api/flights/{fid}/{kind}", json={k: v for k, v in req.items() if k != "draws"})
+        assert err(got, 422, "invalid_request")["field"] == "dt_s"
 
 
 def test_a_timed_out_analysis_stops_computing():
@@ -268,7 +282,7 @@ def test_a_timed_out_analysis_stops_computing():
 
     stopped = threading.Event()
 
-    def endless():  # the shape of the simulator's chunk loop: work, then budget.check()
+    def endless(library):  # the shape of the simulator's chunk loop: work, then budget.check()
         try:
             while True:
                 budget.check()
@@ -277,7 +291,9 @@ def test_a_timed_out_analysis_stops_computing():
             stopped.set()
             raise
 
-    runner = AnalysisRunner(workers=1, timeout_s=0.05)
+    # thread isolation: the simulator's own deadline check is all that stops a thread (worker
+    # processes are killed instead: tests/api/test_workers.py)
+    runner = AnalysisRunner(None, workers=1, timeout_s=0.05, isolation="thread")
     with pytest.raises(AnalysisTimeout):
         asyncio.run(runner.run(endless))
     # generous wait (the loop checks every 5 ms): it is the stopping that is tested, not its speed

@@ -16,6 +16,7 @@ bundled in the ``plotly`` Python package, and /docs uses the Swagger UI bundle o
 from __future__ import annotations
 
 import logging
+import threading
 from contextlib import asynccontextmanager
 from pathlib import Path
 
@@ -86,8 +87,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     """
     settings = settings or Settings()
     library = Library(settings.data_dir, settings.database_path, cache_size=settings.flight_cache_size)
-    runner = AnalysisRunner(settings.analysis_workers, settings.analysis_timeout_s,
-                            settings.analysis_max_element_steps)
+    runner = AnalysisRunner(library, settings.analysis_workers, settings.analysis_timeout_s,
+                            settings.max_work, isolation=settings.analysis_isolation,
+                            max_rss_mb=settings.analysis_worker_max_rss_mb)
     state = AppState(
         settings=settings,
         library=library,
@@ -99,6 +101,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         await run_in_threadpool(library.open)
+        # the first worker starts while the samples load (and the first request finds it ready)
+        warming = threading.Thread(target=runner.warm, name="homewind-warm", daemon=True)
+        warming.start()
         if settings.load_samples:
             loaded = await run_in_threadpool(samples.load_samples, library, settings.samples_dir)
             if loaded:

@@ -30,6 +30,7 @@ class ResultCache:
         self.hits = 0
         self.misses = 0
         self._inflight: dict[str, asyncio.Future] = {}  # touched on the event loop only
+        self._sharers: dict[str, int] = {}  # requests waiting on another's computation, per key
 
     @staticmethod
     def key(kind: str, flight_id: str, request: dict) -> str:
@@ -57,6 +58,10 @@ class ResultCache:
             while len(self._items) > self.size:
                 self._items.popitem(last=False)
 
+    def sharers(self, key: str | None) -> int:
+        """How many requests wait on the computation of ``key`` that another request started."""
+        return self._sharers.get(key, 0) if key is not None else 0
+
     async def fetch(self, key: str, make: Callable[[], Awaitable[bytes]]) -> tuple[bytes, str]:
         """(body, "hit" | "shared" | "miss"): from the cache, from an identical request in flight, or ``make()``."""
         body = self.get(key)
@@ -64,7 +69,13 @@ class ResultCache:
             return body, "hit"
         running = self._inflight.get(key)
         if running is not None:
-            return await asyncio.shield(running), "shared"
+            self._sharers[key] = self._sharers.get(key, 0) + 1
+            try:
+                return await asyncio.shield(running), "shared"
+            finally:
+                self._sharers[key] -= 1
+                if not self._sharers[key]:
+                    del self._sharers[key]
         future = asyncio.get_running_loop().create_future()
         self._inflight[key] = future
         try:

@@ -14,6 +14,9 @@ NotFound                       404     not_found
 Conflict (API only)            409     conflict
 Unauthorized (API only)        401     unauthorized
 AnalysisTimeout (API only)     504     analysis_timeout
+WorkerFailed (API only)        500     worker_died (the worker process computing it died)
+ClusterUnavailable             503     cluster_unavailable (HOMEWIND_DASK_SCHEDULER does not answer)
+ClientDisconnected (API only)  499     client_disconnected (nobody reads it: for the access log)
 FastAPI validation             422     invalid_request (with ``field``)
 Starlette HTTPException        as is   not_found / method_not_allowed / http_<status>
 anything else                  500     internal_error, no stack trace in the body
@@ -30,6 +33,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from homewind.errors import HomewindError, LimitExceeded, NotFound, ParseError, RequestError
+from homewind.service.fleet import ClusterUnavailable
 
 log = logging.getLogger("homewind.api")
 
@@ -56,6 +60,18 @@ class AnalysisTimeout(HomewindError):
     code = "analysis_timeout"
 
 
+class WorkerFailed(HomewindError):
+    """The worker process computing the request died (a crash, the OOM killer); it was replaced."""
+
+    code = "worker_died"
+
+
+class ClientDisconnected(HomewindError):
+    """The client went away while its analysis ran; the work was stopped."""
+
+    code = "client_disconnected"
+
+
 _STATUS: tuple[tuple[type[HomewindError], int], ...] = (
     (ParseError, 400),
     (RequestError, 422),
@@ -64,6 +80,9 @@ _STATUS: tuple[tuple[type[HomewindError], int], ...] = (
     (Conflict, 409),
     (Unauthorized, 401),
     (AnalysisTimeout, 504),
+    (WorkerFailed, 500),
+    (ClusterUnavailable, 503),
+    (ClientDisconnected, 499),  # nginx's "client closed request": no client reads it
 )
 
 
@@ -139,6 +158,9 @@ async def _validation_handler(request: Request, exc: RequestValidationError) -> 
 async def _unexpected_handler(request: Request, exc: Exception) -> JSONResponse:
     # Logged server-side with the traceback; the client only learns that it was our fault.
     log.exception("unexpected error on %s %s", request.method, request.url.path)
+    trace = getattr(exc, "__worker_traceback__", None)
+    if trace:  # raised in a worker process: its traceback is the one that says where
+        log.error("the worker's traceback:\n%s", trace)
     return JSONResponse(
         error_body("internal_error", "internal server error; the server log has the details"), status_code=500
     )

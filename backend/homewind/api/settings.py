@@ -32,9 +32,16 @@ class Settings(BaseSettings):
     uploaded file (a cheap count done before parsing). ``analysis_timeout_s`` [s]: wall
     time an analysis may take, queueing included, before the request gets a 504; the simulator
     checks it between chunks, so a timed-out analysis also stops computing.
-    ``analysis_max_element_steps`` [element-steps]: ceiling of simulated work of one request
+    ``max_work`` [element-steps]: ceiling of simulated work of one request
     (draws × methods × cells × instants × return steps); more is refused with a 422 before it starts.
-    ``analysis_workers``: threads running CPU-bound analyses. ``log_level``: of the ``homewind``
+    ``analysis_workers``: worker processes (or threads) running the CPU-bound work of requests.
+    ``analysis_isolation``: ``process`` (each call on a worker process, killed at the deadline or when
+    the client disconnects) or ``thread`` (a thread pool in the server: for embedding; the simulator
+    still stops at the deadline, other work cannot be stopped). ``analysis_worker_max_rss_mb`` [MiB]: a
+    worker process resident above this after a call is replaced, so the memory of a peak goes back to
+    the system (0 = never). ``dask_scheduler``: ``POST /api/evaluate`` runs one task per flight on this
+    dask.distributed cluster (``tcp://HOST:PORT``, or ``local:N`` for a cluster of N processes started
+    per request) whose workers read this data dir; unset, the evaluation runs on one analysis worker. ``log_level``: of the ``homewind``
     loggers, among them the one JSON line per request (``homewind.access``, at ``info``). ``flight_cache_size`` /
     ``result_cache_size``: parsed flights / rendered rescue and sweep responses kept in memory. ``api_token``: when set,
     every POST/DELETE needs ``Authorization: Bearer <token>``. ``cors_origins``: a JSON list
@@ -52,13 +59,28 @@ class Settings(BaseSettings):
     cors_origins: list[str] = Field(default_factory=list)
     analysis_timeout_s: float = Field(120.0, gt=0)
     analysis_workers: int = Field(2, ge=1, le=64)
-    analysis_max_element_steps: int = Field(DEFAULT_MAX_ELEMENT_STEPS, ge=1)
+    max_work: int = Field(DEFAULT_MAX_ELEMENT_STEPS, ge=1)
+    analysis_isolation: Literal["process", "thread"] = "process"
+    dask_scheduler: str | None = None
+    # [MiB] a worker idles at ~250 MB and a 1 000-draw rescue of a 60-minute flight peaks at ~330 MB
+    # (bench_rescue); a worker past 1 GiB has kept a peak nobody needs any more
+    analysis_worker_max_rss_mb: int = Field(1024, ge=0)
     flight_cache_size: int = Field(32, ge=0)
     result_cache_size: int = Field(64, ge=0)
     load_samples: bool = True
     samples_dir: Path = _DATA / "samples"
     frontend_dir: Path = _DATA / "frontend"
     log_level: Literal["critical", "error", "warning", "info", "debug"] = "info"
+
+    @field_validator("dask_scheduler", mode="before")
+    @classmethod
+    def _dask_scheduler(cls, value):
+        if value in ("", None):
+            return None
+        value = str(value).strip()
+        if not (value == "local" or value.startswith("local:") or "://" in value):
+            raise ValueError(f"HOMEWIND_DASK_SCHEDULER must be local, local:N or tcp://HOST:PORT, got {value!r}")
+        return value
 
     @field_validator("log_level", mode="before")
     @classmethod

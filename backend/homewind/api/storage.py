@@ -19,6 +19,8 @@ inserted, in one transaction. A crash at any point therefore leaves either no ro
 (and orphan files, which :meth:`Library.open` sweeps) or a complete flight. Deleting
 removes the row first, then the files. One process owns a data dir (the service), and
 a second one is refused at open (an OS file lock); inside it, writes are serialised by a lock and every thread gets its own connection.
+The owner's analysis worker processes (api/workers.py) read the same database and files through a
+Library they never open: no lock, no sweep, no write.
 """
 
 from __future__ import annotations
@@ -107,6 +109,11 @@ class Library:
         self._cache_size = cache_size
         self._cache_lock = threading.Lock()
         self._locked = False  # holds the data dir's lock (open() .. close())
+
+    @property
+    def cache_size(self) -> int:
+        """Parsed flights kept in memory (per process: each analysis worker has its own)."""
+        return self._cache_size
 
     # -- lifecycle -------------------------------------------------------------------
     def open(self) -> Library:

@@ -21,7 +21,20 @@ from homewind.errors import HomewindError, RequestError
 # the default: ~1 minute of the kernel on one core (~20 ns per element-step)
 DEFAULT_MAX_ELEMENT_STEPS = 3_000_000_000
 
+# [steps] the longest one run may be at its Δt, the forward record or one return (T_max/Δt + glide):
+# 2.8 h at the finest dt_s (0.01 s), 55 h at the default 0.2 s. What it bounds is memory: a run's
+# arrays (the recorded wind, a route kept for the plot) hold ~50 B per step, so 50 MB at the cap;
+# the field bounds alone allowed t_max_s 86 400 at dt_s 0.01, 8.6 M steps, gigabytes before any work
+MAX_RUN_STEPS = 1_000_000
+
 _local = threading.local()
+
+
+def check_steps(steps: int, what: str) -> None:
+    """``RequestError(field="dt_s")`` (422) when one run of ``steps`` would pass :data:`MAX_RUN_STEPS`."""
+    if steps > MAX_RUN_STEPS:
+        raise RequestError(f"{what} would take {steps:.3g} steps of dt_s, more than the {MAX_RUN_STEPS:.0e} any one "
+                           "run is simulated for: ask for a longer dt_s or a shorter t_max_s", field="dt_s")
 
 
 class AnalysisCancelled(HomewindError):
@@ -57,5 +70,5 @@ def charge(element_steps: int) -> None:
     b["used"] += int(element_steps)
     if b["used"] > b["max"]:
         raise RequestError(f"this request would simulate {b['used']:.3g} element-steps (draws × methods × cells × "
-                           f"instants × return steps), more than the limit of {b['max']:.3g}: ask for fewer draws, "
-                           "methods, cells or instants", field="draws")
+                           f"instants × return steps), more than the limit of {b['max']:.3g} (HOMEWIND_MAX_WORK): "
+                           "ask for fewer draws, methods, cells or instants, or a longer dt_s", field="draws")

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homewind.core import budget
 from homewind.core.kernel import G_MIN_MS
 from homewind.core.loss import ForwardRecord
 from homewind.core.scenario import Scenario
@@ -116,8 +117,12 @@ def _expected_ground_speed(w_hat: np.ndarray, direction: np.ndarray, cruise: flo
 
 
 def straight_horizon(t_max: float, h_top: float, sc: Scenario) -> int:
-    """Step horizon of a straight-line run [steps]: T_max, then the longest possible final descent."""
-    return math.ceil(t_max / sc.dt_s) + math.ceil(h_top / sc.descent_rate / sc.dt_s) + 2
+    """Step horizon of a straight-line run [steps]: T_max, then the longest possible final descent.
+
+    ``RequestError`` (field ``dt_s``) past :data:`homewind.core.budget.MAX_RUN_STEPS`."""
+    steps = math.ceil(t_max / sc.dt_s) + math.ceil(h_top / sc.descent_rate / sc.dt_s) + 2
+    budget.check_steps(steps, f"a return of up to {t_max:.6g} s (t_max_s) at dt_s {sc.dt_s:g} s")
+    return steps
 
 
 def mirror_wind(rec: ForwardRecord, steps: int) -> np.ndarray:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homewind.core import budget
 from homewind.core.forward import dead_reckon_from_origin, gnss_track, origin_index, reconstruct
 from homewind.errors import RequestError
 from homewind.flight import Flight
@@ -143,6 +144,7 @@ def forward_record(
             f"the forward phase would last {span:.3g} s (takeoff at {t_start:.3g} s, loss at {t0:.3g} s); at most "
             f"{MAX_FORWARD_S / 3600:g} h: check the log's time column (a jump or a wrong unit)", field="loss_time_s")
     n = int(round(span / dt_s))
+    budget.check_steps(n, f"the forward phase ({span:.6g} s) at dt_s {dt_s:g} s")
     if n < 1:
         raise RequestError(
             f"loss time {t0} s leaves no forward phase after takeoff at {t_start:.1f} s", field="loss_time_s"

@@ -25,7 +25,7 @@ from homewind.core.metrics import P90, finite_median
 from homewind.core.noise import Noise
 from homewind.core.plan import MethodParams, MethodRun, Prepared, finish_runs, method_jobs, prepare_uncached
 from homewind.core.scenario import resolve_scenario
-from homewind.core.simulator import MAX_ELEMENTS, simulate_jobs
+from homewind.core.simulator import MAX_ELEMENTS, simulate_jobs, work
 from homewind.errors import HomewindError, RequestError
 from homewind.flight import Flight
 
@@ -91,6 +91,8 @@ def sweep_instants(flight: Flight, methods: Sequence[str], params: MethodParams,
             prep = prepare_uncached(flight, preset, overrides, loss_time_s=float(t0),
                                     wind_window_s=params.wind_window_s, resolved=resolved)
         except HomewindError as exc:
+            if getattr(exc, "field", None) == "dt_s":  # the step is wrong for every moment, not this one
+                raise
             out.append(Instant(float(t0), None, error=exc))
             continue
         inst = Instant(float(t0), prep)
@@ -107,10 +109,12 @@ def sweep_instants(flight: Flight, methods: Sequence[str], params: MethodParams,
     per_instant = max(1, len(methods) * draws)
     group = max(1, MAX_ELEMENTS // per_instant)
     ready = [i for i in out if i.prep is not None]
+    # the whole sweep is charged before its first group flies: refused at once, not after minutes
+    budget.charge(work([r.job for i in ready for r in i.runs if r.job is not None], draws))
     for g0 in range(0, len(ready), group):
         chunk = ready[g0:g0 + group]
         jobs = [r.job for i in chunk for r in i.runs if r.job is not None]
-        sims = iter(simulate_jobs(jobs, draws=draws, seed=seed, noise=noise))
+        sims = iter(simulate_jobs(jobs, draws=draws, seed=seed, noise=noise, charged=True))
         for inst in chunk:
             n_jobs = sum(r.job is not None for r in inst.runs)
             finish_runs(inst.prep, inst.runs, [next(sims) for _ in range(n_jobs)], draws)

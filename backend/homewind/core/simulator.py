@@ -148,14 +148,25 @@ def believed_start(ctx: ReturnContext, noise: Noise) -> np.ndarray:
     return np.tile(ctx.believed, (noise.draws, 1))
 
 
-def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | None = None) -> list[SimOutput]:
+def work(jobs: Sequence[Job], draws: int) -> int:
+    """Element-steps [1] flying ``jobs`` on ``draws`` draws costs at most: each element (job × draw ×
+    cell) for its whole horizon (a retrace the forward steps, a straight-line return T_max/Δt + glide)."""
+    return int(sum(job.repeat * draws * (job.ctx.rec.steps if job.policy.retrace else job.ctx.steps_straight)
+                   for job in jobs))
+
+
+def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | None = None,
+                  charged: bool = False) -> list[SimOutput]:
     """Fly every job on the same ``draws`` draws of ``seed``; one :class:`SimOutput` per job, in order.
 
     All contexts must share the return step Δt. ``noise`` reuses the random numbers of an
-    earlier call with the same seed and draws.
+    earlier call with the same seed and draws. The work (:func:`work`) is charged to the budget
+    first, before any array is allocated, unless the caller did it for a larger whole (``charged``).
     """
     if not jobs:
         return []
+    if not charged:
+        budget.charge(work(jobs, draws))
     noise = noise if noise is not None and (noise.seed, noise.draws) == (seed, draws) else Noise(seed, draws)
     ctx_index: dict[int, int] = {}
     contexts: list[ReturnContext] = []
@@ -257,8 +268,6 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
     wind_rec = np.zeros((max(n_wind, 1), horizon if n_wind else 1, 2))
     flow = bool(np.any(m_el == K.FLOW))
 
-    budget.charge(sum(size * (job.ctx.rec.steps if job.policy.retrace else job.ctx.steps_straight)
-                      for size, job in zip(sizes, jobs, strict=True)))
     n_chunk = 0
     active = n_el
     parallel = n_el >= PARALLEL_MIN_ELEMENTS and _parallel_lock.acquire(blocking=False)

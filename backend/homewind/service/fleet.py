@@ -4,7 +4,8 @@
 (``core.evaluate``): :func:`evaluate_paths` runs it on a ``dask.distributed`` cluster — a
 ``LocalCluster`` of N worker processes (``scheduler="local"`` or ``"local:N"``) or an existing
 one (``"tcp://HOST:PORT"``). Workers read the logs themselves (the tasks carry paths and load
-options, not arrays; each worker keeps the flights it loaded), in two rounds: every flight is
+options, or a server library's data dir and flight id, not arrays; each worker keeps the flights it
+loaded), in two rounds: every flight is
 screened (can it be flown, its LASSO sufficient statistics), then every flight is evaluated
 with its leave-one-flight-out LASSO built on the client from the others' statistics. The
 client gathers the entries as they finish (``progress(done, total)``), puts them back in input
@@ -30,6 +31,7 @@ from homewind.core.evaluate import (
 from homewind.errors import HomewindError, RequestError
 from homewind.flight import Flight
 
+CONNECT_TIMEOUT_S = 10.0  # [s] to reach a running scheduler: a LAN cluster answers in well under a second
 LOCAL_WORKERS = 2  # "local" without a count: one worker process per core of the development machine
 
 
@@ -44,15 +46,38 @@ class FlightSpec:
     clock_offset_s: float = 0.0
 
 
+@dataclass(frozen=True)
+class StoredFlightSpec:
+    """A flight of a server's library as a worker finds it: the data dir, the database and the id.
+
+    The worker reads the parsed arrays the library stored (``flights/<id>.npz``), never the original
+    upload (a location-stripped flight has none): the cluster must see the data dir at this path.
+    """
+
+    name: str
+    data_dir: str
+    db_path: str
+    flight_id: str
+
+
+@functools.lru_cache(maxsize=8)
+def _library(data_dir: str, db_path: str):
+    from homewind.api.storage import Library
+
+    return Library(data_dir, db_path, cache_size=0)  # read-only: never opened (no lock, no sweep)
+
+
 @functools.lru_cache(maxsize=64)
-def _load(spec: FlightSpec) -> Flight:
+def _load(spec: FlightSpec | StoredFlightSpec) -> Flight:
     """The flight of ``spec``, loaded once per worker process."""
     import numba
 
-    from homewind.service.flights import load_flight_files, parse_mapping_arg
-
     # one core per worker process: the cluster spreads the flights, the kernel must not spread too
     numba.set_num_threads(1)
+    if isinstance(spec, StoredFlightSpec):
+        return _library(spec.data_dir, spec.db_path).load_flight(spec.flight_id)
+    from homewind.service.flights import load_flight_files, parse_mapping_arg
+
     mapping = parse_mapping_arg(spec.mapping) if spec.mapping is not None else None
     return load_flight_files(spec.log, spec.anemometer, mapping=mapping, clock_offset_s=spec.clock_offset_s)
 
@@ -73,6 +98,12 @@ def _evaluate_task(spec: FlightSpec, s: Settings, model):
         return "ok", evaluate_flight(spec.name, _load(spec), s, model, method_summary)
     except HomewindError as exc:
         return "error", (exc.code, str(exc), getattr(exc, "field", None))
+
+
+class ClusterUnavailable(HomewindError):
+    """The Dask scheduler given cannot be reached (the API answers 503, the CLI exits 1)."""
+
+    code = "cluster_unavailable"
 
 
 class _Remote(HomewindError):
@@ -99,10 +130,14 @@ def client_for(scheduler: str):
         return Client(cluster)
     if "://" not in scheduler:
         raise RequestError(f"expected local, local:N or tcp://HOST:PORT, got {scheduler!r}", field="scheduler")
-    return Client(scheduler)
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise ClusterUnavailable(f"no Dask scheduler answers at {scheduler} within {CONNECT_TIMEOUT_S:g} s "
+                                 f"({type(exc).__name__}: {exc})") from None
 
 
-def evaluate_paths(specs: Sequence[FlightSpec], request: dict, scheduler: str = "local",
+def evaluate_paths(specs: Sequence[FlightSpec | StoredFlightSpec], request: dict, scheduler: str = "local",
                    progress: Callable[[int, int], None] | None = None, client=None) -> dict:
     """``run_evaluate`` over ``specs`` on a Dask cluster (module docstring); the same JSON shape and numbers."""
     from distributed import as_completed

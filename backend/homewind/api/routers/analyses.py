@@ -27,6 +27,7 @@ from homewind.api.models import (
 from homewind.api.openapi import bearer
 from homewind.api.requests import validated
 from homewind.api.routers.flights import ANALYZE_BODY
+from homewind.api.runner import disconnected
 from homewind.api.schemas import (
     ERROR_RESPONSES,
     LOSS_SWEEP_EXAMPLES,
@@ -40,7 +41,7 @@ from homewind.api.schemas import (
 )
 from homewind.api.state import AppState, State
 from homewind.api.storage import Library
-from homewind.api.uploads import load_upload, read_upload
+from homewind.api.uploads import UploadForm, load_upload, read_upload
 from homewind.core.scenario import PRESETS, field_list, preset_defaults
 from homewind.service import bundle as bundles
 from homewind.service import rescue as rescue_service
@@ -80,27 +81,16 @@ async def presets() -> dict:
     }
 
 
-async def cached_analysis(state: AppState, kind: str, flight_id: str, req: dict,
-                          compute: Callable[[], dict]) -> RenderedJSON:
-    """Run ``compute()`` on the pool and render it there, or answer from the result cache.
-
-    The flight's existence is checked first, so a deleted flight is a 404 even when its
-    results are still cached. ``X-Homewind-Cache: hit|miss|off`` says what happened.
-    """
-    await run_in_threadpool(state.library.get_row, flight_id)
-
-    async def make() -> bytes:
-        return await state.runner.run(lambda: dumps(compute()), what=f"the {kind}")
-
-    if req.get("lasso_train") == "library":  # library training depends on the other flights
-        return RenderedJSON(await make(), headers={"X-Homewind-Cache": "off"})
-    body, how = await state.results.fetch(ResultCache.key(kind, flight_id, req), make)
-    return RenderedJSON(body, headers={"X-Homewind-Cache": how})
+RUNS: dict[str, tuple[Callable[..., dict], bool]] = {  # kind -> (service function, trains lasso on the library)
+    "rescue": (rescue_service.run_rescue, True),
+    "sweep": (rescue_service.run_sweep, False),
+    "loss-sweep": (rescue_service.run_loss_sweep, True),
+}
 
 
-def flight_result(lib: Library, kind: str, flight_id: str, req: dict, run: Callable[..., dict],
-                  trains: bool = True) -> dict:
-    """``run(flight, req[, library=])`` on one stored flight, with its bundle. CPU-bound."""
+def flight_result(lib: Library, kind: str, flight_id: str, req: dict) -> dict:
+    """The ``kind`` analysis of one stored flight, with its bundle. CPU-bound."""
+    run, trains = RUNS[kind]
     flight = lib.load_flight(flight_id)
     training, training_inputs = training_library(lib, req, exclude=flight_id) if trains else ((), None)
     result = run(flight, req, library=training) if trains else run(flight, req)
@@ -108,60 +98,100 @@ def flight_result(lib: Library, kind: str, flight_id: str, req: dict, run: Calla
     return result
 
 
-async def _flight_analysis(state: AppState, kind: str, flight_id: str, req: dict, run: Callable[..., dict],
-                           trains: bool = True) -> RenderedJSON:
-    """One stored flight through ``run`` on the pool, with its bundle (and the cache)."""
-    return await cached_analysis(state, kind, flight_id, req,
-                                 lambda: flight_result(state.library, kind, flight_id, req, run, trains))
+def flight_task(lib: Library, kind: str, flight_id: str, req: dict) -> bytes:
+    """:func:`flight_result` rendered as JSON: the task a worker runs."""
+    return dumps(flight_result(lib, kind, flight_id, req))
+
+
+async def _flight_analysis(state: AppState, request: Request, kind: str, flight_id: str, req: dict) -> RenderedJSON:
+    """One stored flight through ``kind`` on a worker, with its bundle, or from the result cache.
+
+    The flight's existence is checked first, so a deleted flight is a 404 even when its
+    results are still cached. ``X-Homewind-Cache: hit|shared|miss|off`` says what happened.
+    """
+    await run_in_threadpool(state.library.get_row, flight_id)
+    library_trained = req.get("lasso_train") == "library" and RUNS[kind][1]
+    key = ResultCache.key(kind, flight_id, req)
+    cache = None if library_trained else state.results
+
+    async def make() -> bytes:
+        return await state.runner.run(flight_task, kind, flight_id, req, what=f"the {kind}", key=flight_id,
+                                      gone=disconnected(request, cache, key))
+
+    if cache is None:  # library training depends on the other flights
+        return RenderedJSON(await make(), headers={"X-Homewind-Cache": "off"})
+    body, how = await cache.fetch(key, make)
+    return RenderedJSON(body, headers={"X-Homewind-Cache": how})
 
 
 @router.post("/api/flights/{flight_id}/rescue", operation_id="rescue_flight", response_model=RescueResult,
              responses=ERROR_RESPONSES, dependencies=WRITE)
 async def rescue(flight_id: str, body: Annotated[RescueRequest, Body(openapi_examples=RESCUE_EXAMPLES)],
-                 state: State) -> RenderedJSON:
+                 state: State, request: Request) -> RenderedJSON:
     """Fly every requested return method home from the GNSS loss: figures per method, routes, every
     draw's landing, the resolved scenario and the reproducibility ``bundle``."""
-    return await _flight_analysis(state, "rescue", flight_id, body.as_request(), rescue_service.run_rescue)
+    return await _flight_analysis(state, request, "rescue", flight_id, body.as_request())
 
 
 @router.post("/api/flights/{flight_id}/sweep", operation_id="sweep_flight", response_model=SweepResult,
              responses=ERROR_RESPONSES, dependencies=WRITE)
 async def sweep(flight_id: str, body: Annotated[SweepRequest, Body(openapi_examples=SWEEP_EXAMPLES)],
-                state: State) -> RenderedJSON:
+                state: State, request: Request) -> RenderedJSON:
     """The wpm α/β sweep: median landing error [m] per (α, β) cell, the paper's four settings, the
     α + β = 1 line, and the ``bundle``."""
-    return await _flight_analysis(state, "sweep", flight_id, body.as_request(), rescue_service.run_sweep,
-                                  trains=False)
+    return await _flight_analysis(state, request, "sweep", flight_id, body.as_request())
 
 
 @router.post("/api/flights/{flight_id}/loss-sweep", operation_id="loss_sweep_flight", response_model=LossSweepResult,
              responses=ERROR_RESPONSES, dependencies=WRITE)
 async def loss_sweep(flight_id: str, body: Annotated[LossSweepRequest, Body(openapi_examples=LOSS_SWEEP_EXAMPLES)],
-                     state: State) -> RenderedJSON:
+                     state: State, request: Request) -> RenderedJSON:
     """Every requested method from many GNSS-loss moments (DESIGN §6.1): per moment and over the
     moments (e/D median and p90, share within 20 m), and the ``bundle``."""
-    return await _flight_analysis(state, "loss-sweep", flight_id, body.as_request(), rescue_service.run_loss_sweep)
+    return await _flight_analysis(state, request, "loss-sweep", flight_id, body.as_request())
+
+
+def evaluate_task(lib: Library, ids: list[str], req: dict, scheduler: str | None = None) -> bytes:
+    """The evaluation of stored flights ``ids``, with its bundle, as JSON: the task a worker runs.
+
+    ``scheduler`` (``HOMEWIND_DASK_SCHEDULER``): one Dask task per flight on that cluster, whose
+    workers read the stored arrays from this data dir (service.fleet); the same numbers."""
+    names = [lib.get_row(i)["name"] for i in ids]
+    if scheduler:
+        from homewind.service.fleet import StoredFlightSpec, evaluate_paths
+
+        specs = [StoredFlightSpec(n, str(lib.data_dir), str(lib.db_path), i) for n, i in zip(names, ids, strict=True)]
+        result = evaluate_paths(specs, req, scheduler=scheduler)
+    else:
+        result = rescue_service.run_evaluate([(n, lib.load_flight(i)) for n, i in zip(names, ids, strict=True)], req)
+    for entry, flight_id in zip(result.get("flights", []), ids, strict=False):
+        entry.setdefault("flight_id", flight_id)
+    result["bundle"] = bundles.make_bundle("evaluate", req, result, [input_record(lib, i) for i in ids])
+    return dumps(result)
 
 
 @router.post("/api/evaluate", operation_id="evaluate_flights", response_model=EvaluateResult,
              responses=ERROR_RESPONSES, dependencies=WRITE)
-async def evaluate(body: EvaluateRequest, state: State) -> RenderedJSON:
+async def evaluate(body: EvaluateRequest, state: State, request: Request) -> RenderedJSON:
     """A batch over stored flights, per flight and pooled; lasso trains leave-one-flight-out on the
     other flights (``lasso_train`` defaults to "library" here). ``loss_sweep`` = N flies each flight
     from N loss moments."""
-    req = body.as_request()
     ids = list(dict.fromkeys(body.flight_ids))  # a flight named twice is evaluated once
-    lib = state.library
+    return RenderedJSON(await state.runner.run(evaluate_task, ids, body.as_request(), state.settings.dask_scheduler,
+                                               what="the evaluation", gone=disconnected(request)))
 
-    def compute():
-        flights = [(lib.get_row(i)["name"], lib.load_flight(i)) for i in ids]
-        result = rescue_service.run_evaluate(flights, req)
-        for entry, flight_id in zip(result.get("flights", []), ids, strict=False):
-            entry.setdefault("flight_id", flight_id)
-        result["bundle"] = bundles.make_bundle("evaluate", req, result, [input_record(lib, i) for i in ids])
-        return dumps(result)
 
-    return RenderedJSON(await state.runner.run(compute, what="the evaluation"))
+def analyze_task(lib: Library, form: UploadForm, req: dict | None) -> bytes:
+    """Parse an upload, summarise it and (with ``req``) rescue it, nothing stored: the task a worker runs."""
+    flight = load_upload(form)
+    out = {"summary": analyze_summary(flight), "rescue": None}
+    if req is not None:
+        training, training_inputs = training_library(lib, req, exclude=None)
+        result = rescue_service.run_rescue(flight, req, library=training)
+        inputs = [bundles.input_record(form.log_name, form.inputs(), form.load_params())]
+        result["bundle"] = bundles.make_bundle("rescue", req, result, inputs, training_inputs)
+        out["rescue"] = result
+    return dumps(out)
 
 
 @router.post("/api/analyze", operation_id="analyze_upload", response_model=AnalyzeResponse,
@@ -171,16 +201,5 @@ async def analyze(request: Request, state: State) -> RenderedJSON:
     ``{"summary", "rescue": result | null}``."""
     form = await read_upload(request, max_rows=state.settings.max_rows)
     req = validated(form.request) if form.request is not None else None
-
-    def compute():
-        flight = load_upload(form)
-        out = {"summary": analyze_summary(flight), "rescue": None}
-        if req is not None:
-            training, training_inputs = training_library(state.library, req, exclude=None)
-            result = rescue_service.run_rescue(flight, req, library=training)
-            inputs = [bundles.input_record(form.log_name, form.inputs(), form.load_params())]
-            result["bundle"] = bundles.make_bundle("rescue", req, result, inputs, training_inputs)
-            out["rescue"] = result
-        return dumps(out)
-
-    return RenderedJSON(await state.runner.run(compute, what="the analysis"))
+    return RenderedJSON(await state.runner.run(analyze_task, form, req, what="the analysis",
+                                               gone=disconnected(request)))

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Body, Depends, Query
+from fastapi import APIRouter, Body, Depends, Query, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.concurrency import run_in_threadpool
 
@@ -31,8 +31,10 @@ from homewind.api.models.base import Preset
 from homewind.api.openapi import bearer
 from homewind.api.requests import parse_text
 from homewind.api.routers.analyses import input_record
+from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES, METHODS, RESCUE_EXAMPLES, RescueRequest
 from homewind.api.state import AppState, State
+from homewind.api.storage import Library
 from homewind.errors import RequestError
 from homewind.flight import Flight
 from homewind.service import bundle as bundles
@@ -88,27 +90,27 @@ def require_origin(flight: Flight, flight_id: str) -> tuple[float, float]:
     return home
 
 
-async def export(state: AppState, flight_id: str, fmt: str, req: dict) -> Response:
-    """The export file of ``fmt`` for one stored flight and request (on the analysis pool)."""
-    lib = state.library
+def export_task(lib: Library, flight_id: str, fmt: str, req: dict) -> bytes | str:
+    """The body of the ``fmt`` export of one stored flight and request: the task a worker runs."""
+    flight = lib.load_flight(flight_id)
+    home = require_origin(flight, flight_id) if fmt != "csv" else None  # before the rescue: refuse fast
+    result = rescue_for(flight, req)
+    if fmt == "csv":  # local metres only: no metadata block
+        return files.to_csv(flight, result)
+    row = lib.get_row(flight_id)
+    meta = {"flight_id": flight_id, "name": row["name"], "request": req,
+            "bundle": bundles.make_bundle("rescue", req, result, [input_record(lib, flight_id, row)])}
+    return (files.to_kml(flight, result, home, jsonable(meta)) if fmt == "kml"
+            else dumps(files.to_geojson(flight, result, home, meta)))  # already JSON-ready: the fast path
 
-    def compute() -> Response:
-        flight = lib.load_flight(flight_id)
-        home = require_origin(flight, flight_id) if fmt != "csv" else None  # before the rescue: refuse fast
-        result = rescue_for(flight, req)
-        if fmt == "csv":  # local metres only: no metadata block
-            body = files.to_csv(flight, result)
-        else:
-            row = lib.get_row(flight_id)
-            meta = {"flight_id": flight_id, "name": row["name"], "request": req,
-                    "bundle": bundles.make_bundle("rescue", req, result, [input_record(lib, flight_id, row)])}
-            body = (files.to_kml(flight, result, home, jsonable(meta)) if fmt == "kml"
-                    else dumps(files.to_geojson(flight, result, home, meta)))  # already JSON-ready: the fast path
-        disposition = f'attachment; filename="homewind-{flight_id}.{fmt}"'
-        return Response(body, media_type=MEDIA[fmt], headers={"Content-Disposition": disposition})
 
-    await run_in_threadpool(lib.get_row, flight_id)  # 404 before any work
-    return await state.runner.run(compute, what="the export")
+async def export(state: AppState, request: Request, flight_id: str, fmt: str, req: dict) -> Response:
+    """The export file of ``fmt`` for one stored flight and request (on an analysis worker)."""
+    await run_in_threadpool(state.library.get_row, flight_id)  # 404 before any work
+    body = await state.runner.run(export_task, flight_id, fmt, req, what="the export", key=flight_id,
+                                  gone=disconnected(request))
+    disposition = f'attachment; filename="homewind-{flight_id}.{fmt}"'
+    return Response(body, media_type=MEDIA[fmt], headers={"Content-Disposition": disposition})
 
 
 class GeoJSONResponse(JSONResponse):
@@ -133,34 +135,34 @@ TEXT = {"schema": {"type": "string"}}
             response_model=GeoJSONFeatureCollection,
             responses={200: {"description": "the file (Content-Disposition: attachment): GeoJSON, CSV or KML",
                              "content": {"text/csv": TEXT, KMLResponse.media_type: TEXT}}, **ERROR_RESPONSES})
-async def export_get(flight_id: str, req: QueryRequest, state: State,
+async def export_get(flight_id: str, req: QueryRequest, state: State, request: Request,
                      format: Annotated[Format, Query(description="geojson (WGS-84), csv (local metres + lat/lon) "
                                                                  "or kml (Google Earth)")] = "geojson") -> Response:
     """The forward, GNSS and return routes as a file, for the request in the query (``request=<JSON>``)."""
-    return await export(state, flight_id, format, req)
+    return await export(state, request, flight_id, format, req)
 
 
 @router.post("/api/flights/{flight_id}/export/geojson", operation_id="export_geojson", response_class=GeoJSONResponse,
              response_model=GeoJSONFeatureCollection, responses=ERROR_RESPONSES, dependencies=[Depends(bearer)])
-async def export_geojson(flight_id: str, body: BodyRequest, state: State) -> Response:
+async def export_geojson(flight_id: str, body: BodyRequest, state: State, request: Request) -> Response:
     """GeoJSON (RFC 7946: [lon, lat], heights above takeoff in the properties) of the rescue for the
     request in the body (the ``/rescue`` request)."""
-    return await export(state, flight_id, "geojson", body.as_request())
+    return await export(state, request, flight_id, "geojson", body.as_request())
 
 
 @router.post("/api/flights/{flight_id}/export/csv", operation_id="export_csv", response_class=CSVResponse,
              responses={200: {"description": "long-format CSV: route, method, t_s, north_m, east_m, up_m, lat_deg, "
                                              "lon_deg", "content": {"text/csv": TEXT}}, **ERROR_RESPONSES},
              dependencies=[Depends(bearer)])
-async def export_csv(flight_id: str, body: BodyRequest, state: State) -> Response:
+async def export_csv(flight_id: str, body: BodyRequest, state: State, request: Request) -> Response:
     """CSV of the rescue for the request in the body."""
-    return await export(state, flight_id, "csv", body.as_request())
+    return await export(state, request, flight_id, "csv", body.as_request())
 
 
 @router.post("/api/flights/{flight_id}/export/kml", operation_id="export_kml", response_class=KMLResponse,
              responses={200: {"description": "KML 2.2 (heights drawn relative to the ground under each point)",
                               "content": {KMLResponse.media_type: TEXT}}, **ERROR_RESPONSES},
              dependencies=[Depends(bearer)])
-async def export_kml(flight_id: str, body: BodyRequest, state: State) -> Response:
+async def export_kml(flight_id: str, body: BodyRequest, state: State, request: Request) -> Response:
     """KML of the rescue for the request in the body."""
-    return await export(state, flight_id, "kml", body.as_request())
+    return await export(state, request, flight_id, "kml", body.as_request())

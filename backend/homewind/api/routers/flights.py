@@ -13,8 +13,10 @@ from homewind.api.downsample import track_indices
 from homewind.api.jsonable import NumericJSONResponse, RenderedJSON, dumps
 from homewind.api.models import FlightList, FlightWithSummary, Series
 from homewind.api.openapi import bearer
+from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import State
+from homewind.api.storage import Library
 from homewind.api.uploads import UploadForm, load_upload, read_upload
 from homewind.core import checks
 from homewind.core.forward import gnss_track, reconstruct
@@ -61,8 +63,8 @@ ANALYZE_BODY["requestBody"]["content"]["multipart/form-data"]["schema"]["propert
     "type": "string", "description": 'the rescue request as JSON text, e.g. {"preset": "paper", "draws": 1}'}
 
 
-def ingest(form: UploadForm) -> tuple[Flight, dict]:
-    """Parse an upload and summarise it; strip the location when asked. CPU-bound."""
+def ingest(lib: Library, form: UploadForm) -> tuple[Flight, dict]:
+    """Parse an upload and summarise it; strip the location when asked: the task a worker runs."""
     flight = load_upload(form)
     # summarised before stripping: the figures are the same, and the checks may want lat/lon
     summary = analyze_summary(flight)
@@ -88,7 +90,8 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
     start time and the original files are not stored (their sha256 are).
     """
     form = await read_upload(request, max_rows=state.settings.max_rows)
-    flight, summary = await state.runner.run(ingest, form, what="parsing the upload")
+    flight, summary = await state.runner.run(ingest, form, what="parsing the upload", gone=disconnected(request),
+                                             hint="send a smaller file")
     row = await run_in_threadpool(
         state.library.add_flight,
         flight,
@@ -180,6 +183,11 @@ def build_series(flight: Flight, summary: dict, max_points: int) -> dict:
     return out
 
 
+def series_task(lib: Library, flight_id: str, max_points: int) -> bytes:
+    """:func:`build_series` of one stored flight as JSON: the task a worker runs."""
+    return dumps(build_series(lib.load_flight(flight_id), lib.get_summary(flight_id), max_points))
+
+
 @router.get("/api/flights/{flight_id}/series", operation_id="get_series", response_model=Series,
             responses=ERROR_RESPONSES)
 async def get_series(
@@ -189,15 +197,11 @@ async def get_series(
 ) -> RenderedJSON:
     """Time series downsampled server-side (LTTB on the track, the same indices for every series)."""
 
-    def compute() -> bytes:
-        flight = state.library.load_flight(flight_id)
-        return dumps(build_series(flight, state.library.get_summary(flight_id), max_points))
-
     await run_in_threadpool(state.library.get_row, flight_id)  # 404 first, cached or not
     key = ResultCache.key("series", flight_id, {"max_points": max_points})
 
     async def make() -> bytes:
-        return await state.runner.run(compute, what="the series")
+        return await state.runner.run(series_task, flight_id, max_points, what="the series", key=flight_id)
 
     # a pure function of the stored (immutable) flight; own cache, so odd max_points never evict analyses
     body, how = await state.series_cache.fetch(key, make)

@@ -9,11 +9,12 @@ saves (a bundle with its ``result``) or an API response as is (a result with its
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Body, Depends
+from fastapi import APIRouter, Body, Depends, Request
 
 from homewind.api.jsonable import RenderedJSON, dumps
 from homewind.api.models import ReplayReport
 from homewind.api.openapi import bearer
+from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import State
 from homewind.api.storage import Library
@@ -51,10 +52,14 @@ def library_loader(library: Library):
     return load
 
 
+def replay_task(lib: Library, document: dict) -> bytes:
+    """Recompute a bundle on the stored flights and compare, as JSON: the task a worker runs."""
+    return dumps(replay_bundle(document, library_loader(lib)))
+
+
 @router.post("/api/replay", operation_id="replay_bundle", response_model=ReplayReport, responses=ERROR_RESPONSES,
              dependencies=[Depends(bearer)])
-async def replay(state: State, document: dict = REPLAY_BODY) -> RenderedJSON:
+async def replay(state: State, request: Request, document: dict = REPLAY_BODY) -> RenderedJSON:
     """Recompute the bundled analysis on the same inputs and compare every value (numbers within a
     round-off tolerance): ``match``, how many were compared, and the first mismatches with their path."""
-    load = library_loader(state.library)
-    return RenderedJSON(await state.runner.run(lambda: dumps(replay_bundle(document, load)), what="the replay"))
+    return RenderedJSON(await state.runner.run(replay_task, document, what="the replay", gone=disconnected(request)))

@@ -15,7 +15,7 @@ import json
 
 import numpy as np
 import plotly.graph_objects as go
-from fastapi import APIRouter, Depends
+from fastapi import APIRouter, Depends, Request
 from fastapi.responses import HTMLResponse
 from starlette.concurrency import run_in_threadpool
 
@@ -25,8 +25,10 @@ from homewind.api.jsonable import jsonable
 from homewind.api.openapi import bearer
 from homewind.api.routers.analyses import input_record
 from homewind.api.routers.exports import BodyRequest, QueryRequest, rescue_for
+from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import AppState, State
+from homewind.api.storage import Library
 from homewind.core.forward import gnss_track
 from homewind.flight import Flight
 from homewind.service import bundle as bundles
@@ -147,20 +149,21 @@ GNSS lost at t = {_fmt(loss['time_s'], 1)} s, {_fmt(loss['distance_m'], 1)} m fr
 </body></html>"""
 
 
-async def report(state: AppState, flight_id: str, req: dict) -> HTMLResponse:
-    """The report page of one stored flight and request (on the analysis pool)."""
-    lib = state.library
+def report_task(lib: Library, flight_id: str, req: dict) -> str:
+    """The report page of one stored flight and request: the task a worker runs."""
+    flight = lib.load_flight(flight_id)
+    result = rescue_for(flight, req)
+    row = lib.get_row(flight_id)
+    bundle = bundles.make_bundle("rescue", req, result, [input_record(lib, flight_id, row)])
+    return render_report(flight, row, lib.get_summary(flight_id), result, bundle)
 
-    def compute() -> HTMLResponse:
-        flight = lib.load_flight(flight_id)
-        result = rescue_for(flight, req)
-        row = lib.get_row(flight_id)
-        bundle = bundles.make_bundle("rescue", req, result, [input_record(lib, flight_id, row)])
-        page = render_report(flight, row, lib.get_summary(flight_id), result, bundle)
-        return HTMLResponse(page, headers={"Content-Disposition": f'inline; filename="homewind-{flight_id}.html"'})
 
-    await run_in_threadpool(lib.get_row, flight_id)  # 404 before any work
-    return await state.runner.run(compute, what="the report")
+async def report(state: AppState, request: Request, flight_id: str, req: dict) -> HTMLResponse:
+    """The report page of one stored flight and request (on an analysis worker)."""
+    await run_in_threadpool(state.library.get_row, flight_id)  # 404 before any work
+    page = await state.runner.run(report_task, flight_id, req, what="the report", key=flight_id,
+                                  gone=disconnected(request))
+    return HTMLResponse(page, headers={"Content-Disposition": f'inline; filename="homewind-{flight_id}.html"'})
 
 
 REPORT_RESPONSES = {200: {"description": "a self-contained HTML page", "content": {"text/html": {
@@ -169,13 +172,13 @@ REPORT_RESPONSES = {200: {"description": "a self-contained HTML page", "content"
 
 @router.get("/api/flights/{flight_id}/report", operation_id="report_flight", response_class=HTMLResponse,
             responses=REPORT_RESPONSES)
-async def report_get(flight_id: str, req: QueryRequest, state: State) -> HTMLResponse:
+async def report_get(flight_id: str, req: QueryRequest, state: State, request: Request) -> HTMLResponse:
     """A self-contained HTML report of one rescue run, for the request in the query (``request=<JSON>``)."""
-    return await report(state, flight_id, req)
+    return await report(state, request, flight_id, req)
 
 
 @router.post("/api/flights/{flight_id}/report", operation_id="report_flight_post", response_class=HTMLResponse,
              responses=REPORT_RESPONSES, dependencies=[Depends(bearer)])
-async def report_post(flight_id: str, body: BodyRequest, state: State) -> HTMLResponse:
+async def report_post(flight_id: str, body: BodyRequest, state: State, request: Request) -> HTMLResponse:
     """The same report for the request in the body (the ``/rescue`` request)."""
-    return await report(state, flight_id, body.as_request())
+    return await report(state, request, flight_id, body.as_request())

@@ -1,0 +1,236 @@
+"""Analysis worker processes (api/workers.py): deadline, departed client, dead worker, memory, errors.
+
+The pool is tested directly with small task functions of this module (a worker imports them by
+reference, as it does the routers' tasks), and then through a real ``homewind serve``: a request
+past its deadline gets a 504 and the server's CPU goes idle, a client that leaves stops its work,
+a worker killed mid-call gives a 500 that says so, and the next request is served.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from homewind.api.workers import GRACE_S, LibrarySpec, PastDeadline, WorkerDied, WorkerPool
+from homewind.errors import ParseError
+
+# [s] of CPU the server's processes may use over IDLE_WINDOW_S once idle (event loop, health): a
+# busy core would use the whole window
+IDLE_CPU_S = 0.3
+IDLE_WINDOW_S = 1.0
+SETTLE_S = 2.0  # [s] the acceptance's "idle again within 2 s of the answer"
+HEAVY_LOSS_SWEEP = {"instants": 100, "draws": 500}  # ~10 s of kernel on the survey sample
+
+
+def pid_task(library) -> int:
+    return os.getpid()
+
+
+def spin_task(library) -> None:
+    while True:  # work that never looks at the deadline (a parser, a fit)
+        pass
+
+
+def parse_error_task(library) -> None:
+    raise ParseError("flight.csv", "not a number", line=7, column="speed(mph)")
+
+
+def exit_task(library) -> None:
+    os._exit(3)
+
+
+def pool(tmp_path: Path, size: int = 1, max_rss_bytes: int = 0) -> WorkerPool:
+    return WorkerPool(size, LibrarySpec(tmp_path, tmp_path / "library.sqlite3", 0), max_rss_bytes)
+
+
+def call(p: WorkerPool, fn, timeout_s: float = 30.0):
+    return asyncio.run(p.call(fn, (), deadline=time.monotonic() + timeout_s, max_element_steps=None))
+
+
+def alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def wait_dead(pid: int, within_s: float) -> bool:
+    end = time.monotonic() + within_s
+    while time.monotonic() < end:
+        if not alive(pid):
+            return True
+        time.sleep(0.05)
+    return not alive(pid)
+
+
+def test_a_worker_that_ignores_the_deadline_is_killed_and_replaced(tmp_path):
+    p = pool(tmp_path)
+    try:
+        first = call(p, pid_task)
+        with pytest.raises(PastDeadline):
+            call(p, spin_task, timeout_s=0.5)
+        assert wait_dead(first, GRACE_S + 5.0), "the spinning worker is still alive"
+        second = call(p, pid_task)
+        assert second != first and p.replaced == 1
+    finally:
+        p.shutdown()
+
+
+def test_errors_cross_with_their_attributes_and_the_worker_stays(tmp_path):
+    p = pool(tmp_path)
+    try:
+        first = call(p, pid_task)
+        with pytest.raises(ParseError) as info:
+            call(p, parse_error_task)
+        assert (info.value.file, info.value.line, info.value.column) == ("flight.csv", 7, "speed(mph)")
+        assert info.value.to_dict()["line"] == 7
+        assert call(p, pid_task) == first  # an error is an answer, not a reason to replace the worker
+    finally:
+        p.shutdown()
+
+
+def test_a_worker_that_dies_mid_call_is_named_and_replaced(tmp_path):
+    p = pool(tmp_path)
+    try:
+        first = call(p, pid_task)
+        with pytest.raises(WorkerDied) as info:
+            call(p, exit_task)
+        assert "exited with code 3" in info.value.reason
+        assert call(p, pid_task) != first
+    finally:
+        p.shutdown()
+
+
+def test_a_worker_above_its_memory_ceiling_is_retired_after_the_call(tmp_path):
+    p = pool(tmp_path, max_rss_bytes=1)  # every worker is above one byte: each call gets a fresh one
+    try:
+        pids = [call(p, pid_task) for _ in range(3)]
+        assert len(set(pids)) == 3 and p.replaced == 3
+        assert all(wait_dead(pid, 5.0) for pid in pids)
+    finally:
+        p.shutdown()
+
+
+def test_a_worker_killed_while_idle_is_replaced_before_the_next_call(tmp_path):
+    p = pool(tmp_path)
+    try:
+        first = call(p, pid_task)
+        os.kill(first, signal.SIGKILL)
+        assert wait_dead(first, 5.0)
+        assert call(p, pid_task) != first  # no request fails on a worker that was already dead
+    finally:
+        p.shutdown()
+
+
+# -- through a real server ---------------------------------------------------------------------------
+def descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (the forkserver, the workers)."""
+    parents: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    ppid = int(f.read().split(") ")[1].split()[1])
+            except (FileNotFoundError, IndexError, ValueError):
+                continue
+            parents.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        for child in parents.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+def cpu_s(pids: list[int]) -> float:
+    """User + system CPU [s] used so far by ``pids`` (the ones still there)."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().split(") ")[1].split()
+            total += int(fields[11]) + int(fields[12])
+        except (FileNotFoundError, IndexError):
+            continue
+    return total / ticks
+
+
+def idle_cpu(server_pid: int) -> float:
+    """CPU [s] the server and its processes use over IDLE_WINDOW_S, SETTLE_S after now."""
+    time.sleep(SETTLE_S)
+    pids = [server_pid, *descendants(server_pid)]
+    before = cpu_s(pids)
+    time.sleep(IDLE_WINDOW_S)
+    return cpu_s(pids) - before
+
+
+def survey_id(url: str) -> str:
+    rows = httpx.get(url + "/api/flights").json()["flights"]
+    return next(r["id"] for r in rows if r["name"] == "survey")
+
+
+def test_past_the_deadline_a_504_an_idle_cpu_and_others_served(serve):
+    s = serve(env={"HOMEWIND_ANALYSIS_TIMEOUT_S": "3"}, samples=True)
+    fid = survey_id(s.url)
+    small = {"preset": "paper", "draws": 1}
+    assert httpx.post(f"{s.url}/api/flights/{fid}/rescue", json=small, timeout=30).status_code == 200
+    answers: dict[str, httpx.Response] = {}
+
+    def heavy():
+        answers["heavy"] = httpx.post(f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
+
+    t = threading.Thread(target=heavy)
+    t.start()
+    time.sleep(0.5)
+    other = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={**small, "seed": 7}, timeout=30)
+    t.join()
+    assert other.status_code == 200  # the second worker served it while the first was busy
+    assert answers["heavy"].status_code == 504
+    assert answers["heavy"].json()["error"]["code"] == "analysis_timeout"
+    assert idle_cpu(s.proc.pid) < IDLE_CPU_S
+
+
+def test_a_client_that_leaves_stops_its_work(serve):
+    s = serve(samples=True)
+    fid = survey_id(s.url)
+    with pytest.raises(httpx.ReadTimeout):
+        httpx.post(f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=1.0)
+    assert idle_cpu(s.proc.pid) < IDLE_CPU_S
+    again = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={"preset": "paper", "draws": 1}, timeout=30)
+    assert again.status_code == 200
+
+
+def test_a_worker_killed_mid_request_gives_a_500_that_says_so(serve):
+    s = serve(samples=True)
+    fid = survey_id(s.url)
+    answers: dict[str, httpx.Response] = {}
+
+    def heavy():
+        answers["heavy"] = httpx.post(f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
+
+    t = threading.Thread(target=heavy)
+    t.start()
+    time.sleep(1.5)
+    pids = descendants(s.proc.pid)
+    before = {pid: cpu_s([pid]) for pid in pids}
+    time.sleep(0.5)
+    busy = [pid for pid in pids if cpu_s([pid]) - before[pid] > 0.2]  # the worker computing it
+    assert busy, f"no busy worker among {pids}"
+    for pid in busy:
+        os.kill(pid, signal.SIGKILL)
+    t.join()
+    body = answers["heavy"].json()["error"]
+    assert answers["heavy"].status_code == 500 and body["code"] == "worker_died"
+    assert "SIGKILL" in body["message"] and "replaced" in body["message"]
+    again = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={"preset": "paper", "draws": 1}, timeout=30)
+    assert again.status_code == 200
+    assert httpx.get(s.url + "/api/health").status_code == 200
