@@ -126,9 +126,13 @@ def test_time_running_backwards():
     assert e.line == 32 and e.column == "time(millisecond)" and "backwards" in e.message
 
 
-def test_ragged_extra_fields_are_tolerated():
+def test_a_row_wider_than_the_header_is_refused_naming_where_the_extra_cells_start():
+    # issue 14: was tolerated (pandas then built every extra column for every row: a bounded read needs
+    # the rule); the djiparsetxt exception is in tests/ingest/test_real_world.py
     text = airdata(3) + "300,47.5,-122.6,10, 1, 2, 0, 90,extra,cells\n"
-    assert parse_flight_log(text.encode(), "r.csv").samples == 4
+    e = err(text, "r.csv")
+    assert (e.file, e.line, e.column) == ("r.csv", 5, "9")
+    assert "10 fields where the header has 8" in e.message and "compass_heading(degrees)" in e.message
 
 
 def test_unrecognised_csv():

@@ -8,7 +8,7 @@ from the name's suffix (DESIGN §2.1). What each dialect contributes:
   ``velocityX/Y/Z`` and the height ``altitude`` (``columns.DIALECT_ROLES``); djiparsetxt writes
   dji-log-parser's unit-less metric names with TXTlogToCSV's ``CUSTOM.updateTime`` clock (read
   as a local clock without zone) and leaves commas unquoted in its free-text columns (rows
-  longer than the header are counted in a warning, ``table.overlong_rows``);
+  longer than the header are counted in a warning, ``table.check_rows``);
 * ``t`` [s] from the elapsed-time column (Airdata ``time(millisecond)``,
   ``OSD.flyTime [s]``, dji-log-parser ``OSD.flyTime``), never from a wall clock;
 * ground velocity from ``xSpeed`` (north) / ``ySpeed`` (east), never ``speed(mph)``;
@@ -51,7 +51,7 @@ from homewind.ingest.attitude import clean_attitude, dji_wind
 from homewind.ingest.clocktext import clock_warnings, resolution_s
 from homewind.ingest.columns import REQUIRED, ColumnName, Resolved, expected_names, resolve
 from homewind.ingest.detect import Sniffed, normalise_encoding, not_a_flight_log, sniff
-from homewind.ingest.table import Table, overlong_rows, read_table
+from homewind.ingest.table import Table, read_table
 
 AIRDATA_CLOCK_STEP_S = 1.0  # Airdata and Litchi write their UTC clock to the second
 DJI_CLOCK_STEP_S = 0.001  # the DJI tools and dji-log-parser write milliseconds
@@ -100,10 +100,6 @@ def parse_sniffed(data: bytes, name: str, sniffed: Sniffed, *, utc_offset_h: flo
     text_roles = [r for r in ("utc", "local_clock", "local_date") if r in roles]
     text = {r: roles[r].column for r in text_roles}
     text.update(aircraft_columns(sniffed.columns))  # read with the clocks: no extra pass
-    overlong = []
-    if dialect == "djiparsetxt":  # before reading: a shifted column must be named as such, not as junk
-        used = sorted({r.column.index for r in roles.values()})
-        overlong = overlong_rows(data, sniffed, name, used)
     table = read_table(
         data,
         name,
@@ -114,6 +110,9 @@ def parse_sniffed(data: bytes, name: str, sniffed: Sniffed, *, utc_offset_h: flo
         required=REQUIRED,
         lenient=extras["lenient"],
         full_text={r: roles[r].column for r in extras["full_text"]},
+        columns=sniffed.columns,
+        # djiparsetxt leaves commas unquoted in its free-text columns: rows a little wider than the header
+        free_text_commas=dialect == "djiparsetxt",
     )
     n = table.rows
     col = table.numeric
@@ -123,7 +122,6 @@ def parse_sniffed(data: bytes, name: str, sniffed: Sniffed, *, utc_offset_h: flo
     lat = col["lat"] if "lat" in col else np.full(n, np.nan)
     lon = col["lon"] if "lon" in col else np.full(n, np.nan)
     warnings = list(table.warnings) + warnings
-    warnings.extend(overlong)
     epoch = _clock(dialect, table, sniffed.header_line, t, utc_offset_h, warnings, roles) if n else None
     with np.errstate(over="ignore"):  # 1e308 ft overflows: assemble() reports the line
         converted = {r: col[r] * roles[r].factor for r in ("v_north", "v_east", "v_down", "height", "yaw")}

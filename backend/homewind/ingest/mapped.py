@@ -326,7 +326,7 @@ def parse_mapped_csv(data: bytes, name: str, mapping: str | dict) -> Flight:
     optional = ("lat", "lon") + _AIRFLOW_KEYS + lenient
     required = tuple(k for k in numeric if k not in optional)
     table = read_table(data, name, sniffed.header_line, sniffed.header_offset, numeric, text, required,
-                       lenient=tuple(k for k in lenient if k in numeric))
+                       lenient=tuple(k for k in lenient if k in numeric), columns=sniffed.columns)
     col, n = table.numeric, table.rows
     warnings = list(table.warnings) + preset_warnings
     if n < 2:

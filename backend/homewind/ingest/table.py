@@ -19,7 +19,20 @@ Missing-value policy (decided here, used by every parser):
   flight can do without) never refuse the file: a cell that is not a finite number becomes NaN
   and is counted in ``Table.coerced``; they take no part in the empty-row and required-cell rules.
   *Full-text* columns are read as text on every row (``Table.full_text``, indexed like the
-  file's rows, see :meth:`Table.full_text_at`), for values such as compass words.
+  file's rows, see :meth:`Table.full_text_at`), for values such as compass words;
+* a cell of spaces only is an empty cell (so a last line of spaces is a blank line, dropped).
+
+Bounded parsing (:func:`check_rows`, before pandas sees the bytes; :mod:`homewind.ingest.rowscan`):
+
+* a row with **more fields than the header** is a :class:`ParseError` naming its line and the
+  1-based field where the extra cells start; the one exception is djiparsetxt's unquoted commas in
+  its free-text columns (at most :data:`MAX_FREE_TEXT_EXTRA_FIELDS` extra fields, counted in a
+  warning, see :func:`check_rows`);
+* rows so much **shorter than a wide header** that pandas would fill in more cells than the file
+  has bytes (:data:`MAX_PADDING_CELLS_PER_BYTE`, beyond :data:`PADDING_ALLOWANCE_CELLS`) are a
+  :class:`ParseError` naming the first short line.
+
+So the work and memory of a read are bounded by a small multiple of the file's size, whatever it holds.
 """
 
 from __future__ import annotations
@@ -33,10 +46,20 @@ import pandas as pd
 
 from homewind.errors import ParseError
 from homewind.ingest.columns import ColumnName
+from homewind.ingest.rowscan import scan_rows
 
 _PANDAS_LINE = re.compile(r"line (\d+)")
 _PANDAS_ROW = re.compile(r"row (\d+)")
 TEXT_ROWS = 3000  # rows of wall-clock text read (5 min at 10 Hz; the first tick comes within 1 s)
+# djiparsetxt leaves commas unquoted in its free-text cells (app tips and warnings: a sentence or two);
+# the team's fixture has 2 extra fields a row. More than this many extra fields is no sentence.
+MAX_FREE_TEXT_EXTRA_FIELDS = 64
+# pandas fills every cell a short row lacks (~9 bytes and ~10 ns each, measured with pandas 2.x): the
+# cells filled may be at most this many per byte of the file, beyond an allowance (a cut-off last
+# line and a few hundred blank lines under the widest header the sniffer reads, ~9 MB), so that a
+# read never costs more than a small multiple of the file's size.
+MAX_PADDING_CELLS_PER_BYTE = 1
+PADDING_ALLOWANCE_CELLS = 1_000_000
 
 
 @dataclass
@@ -86,19 +109,25 @@ def read_table(
     required: tuple[str, ...] = (),
     lenient: tuple[str, ...] = (),
     full_text: dict[str, ColumnName] | None = None,
+    *,
+    columns: list[ColumnName],
+    free_text_commas: bool = False,
 ) -> Table:
     """Read ``numeric`` and ``text`` columns (role -> header column) below the header.
 
     ``required`` roles must be finite numbers on every kept row; ``lenient`` roles (among
     ``numeric``) never fail; ``full_text`` columns are read as text on every row (policy in
-    the module docstring). Raises :class:`ParseError` with 1-based file line and the column
-    name as written.
+    the module docstring). ``columns`` is the whole header (its width bounds the rows, see
+    :func:`check_rows`; ``free_text_commas`` for djiparsetxt). Raises :class:`ParseError` with
+    1-based file line and the column name as written.
     """
     text = text or {}
     full_text = full_text or {}
+    used = sorted({c.index for c in (*numeric.values(), *text.values(), *full_text.values())})
+    notes = check_rows(data, name, header_line, header_offset, columns, used, free_text_commas)
     df, position = _read(data, name, header_line, header_offset, sorted({c.index for c in numeric.values()}))
     lines = header_line + 1 + np.arange(len(df), dtype=np.int64)
-    table = Table({}, {}, lines)
+    table = Table({}, {}, lines, warnings=notes)
     if text:
         # wall clocks are only needed near the start (first tick, first valid stamp): reading
         # TEXT_ROWS of them instead of every row saves most of the cost of building strings
@@ -161,12 +190,20 @@ def _pandas_error(name: str, header_line: int, exc: Exception) -> ParseError:
     return ParseError(name, f"the CSV is malformed ({msg})", line=line)
 
 
+def _present(series: pd.Series) -> np.ndarray:
+    """Cells that hold something: neither empty nor spaces only (a line of spaces is a blank line)."""
+    present = series.notna().to_numpy()
+    if series.dtype.kind not in "fiub" and present.any():  # text (object or pandas' str dtype)
+        present = present & series.astype(str).str.strip().ne("").to_numpy()
+    return present
+
+
 def _to_float(series: pd.Series, col: ColumnName, name: str, lines: np.ndarray) -> np.ndarray:
     """Column -> float64; the first cell that is not a number is a ParseError."""
     if series.dtype.kind in "fiu":
         return series.to_numpy(dtype=np.float64, na_value=np.nan)
     values = pd.to_numeric(series, errors="coerce")
-    bad = values.isna().to_numpy() & series.notna().to_numpy()
+    bad = values.isna().to_numpy() & _present(series)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         cell = str(series.iloc[k]).strip()
@@ -184,7 +221,7 @@ def _to_float_lenient(series: pd.Series) -> tuple[np.ndarray, int]:
         junk = 0
     else:
         coerced = pd.to_numeric(series, errors="coerce")
-        junk = int(np.count_nonzero(coerced.isna().to_numpy() & series.notna().to_numpy()))
+        junk = int(np.count_nonzero(coerced.isna().to_numpy() & _present(series)))
         values = coerced.to_numpy(dtype=np.float64, na_value=np.nan)
     junk += int(np.count_nonzero(np.isinf(values)))  # "1e400", "inf": numbers, but no reading
     return np.where(np.isfinite(values), values, np.nan), junk
@@ -229,28 +266,63 @@ def _check_required(table: Table, name: str, required: dict[str, ColumnName]) ->
 FREE_TEXT_PREFIXES = ("app_tip.", "app_warn.", "details.", "recover.")
 
 
-def overlong_rows(data: bytes, sniffed, name: str, used: list[int]) -> list[str]:
-    """Warn about rows with more fields than the header (unquoted commas in a free-text cell).
+def _data_start(data: bytes, header_offset: int) -> int:
+    """Byte offset of the first line below the header line that starts at ``header_offset``."""
+    nl, cr = data.find(b"\n", header_offset), data.find(b"\r", header_offset)
+    ends = [i for i in (nl, cr) if i >= 0]
+    if not ends:
+        return len(data)
+    end = min(ends)
+    return end + 2 if data[end:end + 2] == b"\r\n" else end + 1
 
-    pandas keeps each column at its header position (``index_col=False``), so a column left of
-    the first free-text column reads right whatever that cell holds; a column ``used`` (0-based
-    indices) right of it would be shifted on those rows: a :class:`ParseError` naming the line.
-    One pass of ``bytes.count`` over the lines (a few ms for a 30-minute log).
+
+def check_rows(data: bytes, name: str, header_line: int, header_offset: int, columns: list[ColumnName],
+               used: list[int], free_text_commas: bool = False) -> list[str]:
+    """Refuse rows wider than the header, and rows so short that pandas would pad more cells than the
+    file has bytes (module docstring); returns the warnings of the rows tolerated.
+
+    ``used`` are the 0-based indices of the columns read. With ``free_text_commas`` (djiparsetxt, whose
+    free-text columns hold unquoted commas) rows up to :data:`MAX_FREE_TEXT_EXTRA_FIELDS` wider are
+    read: pandas keeps each column at its header position (``index_col=False``), so a column left of
+    the first free-text column reads right whatever that cell holds, and a used column right of it
+    would be shifted on those rows: a :class:`ParseError` naming the line. Linear in the file's size
+    (:func:`homewind.ingest.rowscan.scan_rows`).
     """
-    width = len(sniffed.columns)
-    lines = data[sniffed.header_offset:].split(b"\n")[1:]
-    long = [i for i, ln in enumerate(lines) if ln.count(b",") >= width]
-    if not long:
-        return []
-    first_line = sniffed.header_line + 1 + long[0]
-    text_cols = [c.index for c in sniffed.columns if c.base.startswith(FREE_TEXT_PREFIXES)]
-    first_text = min(text_cols) if text_cols else 0
-    shifted = [i for i in used if i > first_text]
-    if shifted:
-        col = sniffed.columns[min(shifted)]
-        raise ParseError(name, f"the row has {lines[long[0]].count(b',') + 1} fields where the header has {width}: "
-                         f"an unquoted comma in a text cell left of this column shifts it; quote that cell",
-                         line=first_line, column=col.raw)
-    return [f"{len(long)} row(s) have more fields than the {width}-column header (first on line {first_line}): "
-            f"unquoted commas in a free-text column; the extra fields are ignored (the columns read come before "
-            f"the text columns)"]
+    width = len(columns)
+    start = _data_start(data, header_offset)
+    scan = scan_rows(data, start, width)
+    notes: list[str] = []
+    if scan.first_wide is not None:
+        first_line = header_line + 1 + scan.first_wide
+        text_cols = [c.index for c in columns if c.base.startswith(FREE_TEXT_PREFIXES)]
+        if not (free_text_commas and text_cols):
+            raise _wide_row(name, first_line, scan.first_wide_fields, columns, "")
+        if scan.max_fields > width + MAX_FREE_TEXT_EXTRA_FIELDS:
+            over = scan_rows(data, start, width + MAX_FREE_TEXT_EXTRA_FIELDS)
+            raise _wide_row(name, header_line + 1 + (over.first_wide or 0), over.first_wide_fields, columns,
+                            f" (more than the {MAX_FREE_TEXT_EXTRA_FIELDS} extra fields unquoted commas in a "
+                            f"text cell could explain)")
+        first_text = min(text_cols)
+        shifted = [i for i in used if i > first_text]
+        if shifted:
+            col = columns[min(shifted)]
+            raise ParseError(name, f"the row has {scan.first_wide_fields} fields where the header has {width}: "
+                             f"an unquoted comma in a text cell left of this column shifts it; quote that cell",
+                             line=first_line, column=col.raw)
+        notes.append(f"{scan.wide_rows} row(s) have more fields than the {width}-column header (first on line "
+                     f"{first_line}): unquoted commas in a free-text column; the extra fields are ignored (the "
+                     f"columns read come before the text columns)")
+    if scan.padding > MAX_PADDING_CELLS_PER_BYTE * len(data) + PADDING_ALLOWANCE_CELLS:
+        raise ParseError(name, f"the row has {scan.first_short_fields} field(s) where the header has {width}, and "
+                         f"so do many others: {scan.padding} cells missing in {scan.rows} rows, more than the file "
+                         f"has bytes; each row must have the header's fields", line=header_line + 1 + (scan.first_short or 0))
+    return notes
+
+
+def _wide_row(name: str, line: int, fields: int, columns: list[ColumnName], why: str) -> ParseError:
+    """The error for a row with more fields than the header; its column is the first extra field (1-based)."""
+    width = len(columns)
+    last = columns[-1].raw.strip().strip('"').strip() if columns else ""
+    return ParseError(name, f"the row has {fields} fields where the header has {width}{why}: the extra cells "
+                      f"start at field {width + 1}, after the last header column {last!r}; a row may not be wider "
+                      f"than the header (quote a cell that holds the delimiter)", line=line, column=str(width + 1))

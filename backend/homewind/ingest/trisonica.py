@@ -35,13 +35,14 @@ import numpy as np
 
 from homewind.core.airflow import ORIENTUV, sensor_to_body
 from homewind.errors import ParseError
-from homewind.ingest.detect import refuse_subtitles
+from homewind.ingest.detect import normalise_encoding, refuse_subtitles
 from homewind.ingest.trisonica_csv import looks_like_header, read_csv
 from homewind.ingest.trisonica_records import (  # noqa: F401  (re-exported: the public names of this reader)
     EPOCH,
     FIELD_RANGES,
     ISO,
     LOGGER,
+    MAX_RECORD_CHARS,
     TAG,
     WIND_COMPONENT_LIMIT_MS,
     Collector,
@@ -112,8 +113,24 @@ def _normalise_order(order: list[str] | None, name: str) -> list[str] | None:
 
 
 def _lines(data: bytes) -> list[str]:
-    # Split on \n only (and strip \r) so line numbers match what editors show.
+    """The lines of the log: UTF-16 with a BOM (a spreadsheet's or Windows' "Unicode" save) is read
+    like a UTF-16 flight log (:func:`homewind.ingest.detect.normalise_encoding`), a UTF-8 BOM is
+    dropped; split on \n only (and strip \r) so line numbers match what editors show."""
+    data = normalise_encoding(data)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
     return [ln.rstrip("\r") for ln in data.decode("utf-8", errors="replace").split("\n")]
+
+
+def _head(lines: list[str], limit: int = 65536) -> bytes:
+    """The first ``limit`` characters of the decoded log (UTF-8), for the sniffers."""
+    out, size = [], 0
+    for ln in lines:
+        out.append(ln[: limit - size])
+        size += len(out[-1]) + 1
+        if size >= limit:
+            break
+    return "\n".join(out).encode()
 
 
 def parse_trisonica(
@@ -144,9 +161,9 @@ def parse_trisonica(
         isinstance(rate_hz, int | float) and np.isfinite(rate_hz) and 0.0 < rate_hz <= MAX_RATE_HZ
     ):
         raise ParseError(name, f"rate_hz must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate_hz!r}", column="rate_hz")
-    refuse_subtitles(data[:65536], name, "the TriSonica anemometer log")
-    col = Collector(name)
     lines = _lines(data)
+    refuse_subtitles(_head(lines), name, "the TriSonica anemometer log")
+    col = Collector(name)
     header = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if header is None:
         raise ParseError(name, "the file is empty: no TriSonica record")
@@ -213,7 +230,12 @@ def _read_lines(
                 col.note(i, f"no readable {clock} timestamp at the start of the line")
                 continue
             body = ln[m.end():]
-        fields = parse_record(body, order, col, i)
+        if len(body) > MAX_RECORD_CHARS:  # no record: an invalid sample, never split into tokens
+            col.note(i, f"the line has {len(ln)} characters, more than any TriSonica record ({MAX_RECORD_CHARS}): "
+                        f"not read")
+            fields = None
+        else:
+            fields = parse_record(body, order, col, i)
         col.add(i, t, fields or {})
     return clock
 

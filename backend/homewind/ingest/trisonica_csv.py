@@ -2,6 +2,9 @@
 
 The time column holds ISO-8601 times, UNIX epochs [s] or seconds from the start (then
 placed after ``start_utc`` when given). Values go through the same checks as records.
+A row with more cells than the header is a :class:`ParseError` naming the line and the field
+where the extra cells start, as in a flight log (:mod:`homewind.ingest.table`); it is found by
+counting delimiters (``str.count``) before the row is split, so it costs no more than its length.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ TIME_COLUMNS = ("timestamp", "time", "datetime", "date_time", "utc", "time_utc",
                 "unixtime", "t", "seconds", "time_s", "elapsed", "ts")
 _UNIT = re.compile(r"\s*[\(\[][^\)\]]*[\)\]]\s*")
 ISO_FULL = re.compile(ISO.pattern.replace(r"(?=[\s,;]|\Z)[\s,;]*", r"\s*\Z"))
+HEADER_MAX_CHARS = 65536  # as for a flight log's header (homewind.ingest.detect.HEAD_BYTES)
 
 
 def _delimiter(header: str) -> str:
@@ -38,6 +42,8 @@ def _column_key(cell: str) -> str:
 
 def looks_like_header(line: str) -> bool:
     """A CSV header: >= 2 non-numeric cells including U and V columns."""
+    if len(line) > HEADER_MAX_CHARS:
+        return False
     cells = _cells(line, _delimiter(line))
     keys = [_column_key(c) for c in cells]
     return len(cells) >= 2 and not any(NUM_FULL.match(c.strip()) for c in cells) and {"u", "v"} <= set(keys)
@@ -59,6 +65,8 @@ def read_csv(lines: list[str], header: int, col: Collector, naive_tz: tzinfo | N
     for i in range(header + 1, len(lines)):
         if not lines[i].strip():
             continue
+        if lines[i].count(delim) >= len(head):  # maybe wider than the header (a quoted delimiter is fine)
+            _refuse_wide(col.name, i + 1, lines[i], delim, head)
         cells = _cells(lines[i], delim)
         raw = cells[time_col].strip() if time_col < len(cells) else ""
         t, this = np.nan, None
@@ -88,3 +96,15 @@ def read_csv(lines: list[str], header: int, col: Collector, naive_tz: tzinfo | N
                 col.bad_field(i + 1, tag, cell)
         col.add(i + 1, t, fields)
     return "csv"
+
+
+def _refuse_wide(name: str, line: int, text: str, delim: str, head: list[str]) -> None:
+    """A row with more cells than the header: a ParseError naming where the extra cells start."""
+    fields = text.count(delim) + 1
+    if fields <= 2 * len(head) + 64:  # short enough to split: quoted delimiters do not count
+        fields = len(_cells(text, delim))
+        if fields <= len(head):
+            return
+    raise ParseError(name, f"the row has {fields} fields where the header has {len(head)}: the extra cells start at "
+                     f"field {len(head) + 1}, after the last header column {head[-1].strip()!r}; a row may not be "
+                     f"wider than the header", line, str(len(head) + 1))

@@ -53,6 +53,11 @@ ISO = re.compile(
 EPOCH = re.compile(r"\s*(\d{10}(?:\.\d{1,9})?)(?=[\s,;]|\Z)[\s,;]*")  # 10 digits: 2001..2286
 # a data logger's clock prefix YY:MM:DD:HH:MM:SS(.mmm), e.g. " 23:11:01:17:39:22.316" (2023-11-01)
 LOGGER = re.compile(r"\s*(\d{2}:\d{2}:\d{2}:\d{2}:\d{2}:\d{2}(?:\.\d{1,6})?)(?=[\s,;]|\Z)[\s,;]*")
+# The longest record the sensor prints, every tag on (the ArduPilot example line in
+# ../shared/realdata/trisonica-lines), is 230 characters, plus a logger's timestamp (~35): a longer
+# line is no record. It is an invalid sample, never split into tokens (a 24 MB line took 10 s and
+# 0.5 GB to tokenise).
+MAX_RECORD_CHARS = 1024
 MAX_IGNORED_NAMES = 20  # distinct ignored field names kept for the note (the counts cover every line)
 SPLIT = re.compile(r"[\s,;]+")
 
