@@ -94,3 +94,22 @@ class NotFound(HomewindError):
     """A stored object (flight, sample) does not exist (HTTP 404)."""
 
     code = "not_found"
+
+
+def number(x: object) -> str:
+    """A number as a person reads it in a message: ``inf``, ``12``, ``0.25``, ``4.4704e+307`` (10 digits at most).
+
+    numpy scalars are formatted like Python floats (their ``repr``, ``np.float64(inf)``, never
+    reaches a message); anything that is no number is ``str(x)``.
+    """
+    try:
+        v = float(x)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return str(x)
+    if v != v:
+        return "NaN"
+    if v in (float("inf"), float("-inf")):
+        return "inf" if v > 0 else "-inf"
+    if v.is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    return f"{v:.10g}"

@@ -12,6 +12,9 @@ dialect obeys the same rules (DESIGN §1, §2.1):
   :data:`MAX_REORDER_SHIFT` places and at most :data:`MAX_REORDER_SHARE` of the rows move;
 * time running backwards otherwise is an error naming the line (a spliced or reversed log
   would dead-reckon nonsense);
+* values no multirotor can reach (speed, height, time, gaps; :mod:`homewind.ingest.plausible`)
+  are refused naming the line and column, or dropped with a warning when they are isolated
+  glitches; a UTC start outside 1990-2099 is not set;
 * ``lat = lon = 0`` (rows before the first fix), empty or out-of-range
   coordinates -> NaN and ``gnss_valid`` False;
 * yaw wrapped to [0, 360) degrees;
@@ -28,6 +31,7 @@ import numpy as np
 
 from homewind.errors import ParseError
 from homewind.flight import AirflowMeta, Flight
+from homewind.ingest.plausible import check_span, clean_speeds, plausible_rows
 
 MIN_ROWS = 2
 # Local disorder that is put right rather than refused: a row may sit at most this many places
@@ -37,6 +41,10 @@ MIN_ROWS = 2
 MAX_REORDER_SHIFT = 2
 MAX_REORDER_SHARE = 0.01
 MIN_REORDER_ALLOWED = 10
+# A log's UTC start must lie in this range, else it is not set (with a warning): no GNSS-era multirotor
+# log starts before 1990 (DJI's first flight controller shipped in 2010), and MAX_ABS_TIME_S' 2100.
+MIN_START_UTC = datetime(1990, 1, 1, tzinfo=UTC)
+MAX_START_UTC = datetime(2100, 1, 1, tzinfo=UTC)
 
 
 def _local_order(t: np.ndarray) -> np.ndarray | None:
@@ -73,23 +81,38 @@ def assemble(
     attitude: tuple[np.ndarray, np.ndarray] | None = None,
     attitude_columns: tuple[str, ...] = (),
     dji_wind: tuple[np.ndarray, np.ndarray] | None = None,
+    columns: dict[str, str] | None = None,
 ) -> Flight:
     """Build the Flight. ``t`` [s] as logged (any origin); ``epoch_at_t0`` [s since the UNIX
     epoch] is the UTC time of logged ``t = 0`` when known. Velocities [m/s] (``v_up`` positive
     up), ``height`` [m], ``yaw`` [deg], ``lat``/``lon`` [deg]; ``airflow`` = (north, east) [m/s];
     ``aircraft`` the model the log (or the mapping) names, copied to ``Flight.aircraft``;
     ``attitude`` = (pitch, roll) [deg] with the ``attitude_columns`` it came from; ``dji_wind``
-    = DJI's wind estimate (north, east) [m/s].
+    = DJI's wind estimate (north, east) [m/s]. ``columns`` names the header column of each role
+    (``v_north``, ``height``, ...) for the plausibility errors (:mod:`homewind.ingest.plausible`).
     """
     warnings = list(warnings)
     derived = {"v_north": v_north, "v_east": v_east, "v_up": v_up, "height": height, "yaw": yaw, "t": t}
+    labels = {**(columns or {}), **({"t": time_column} if time_column else {})}
     for label, values in derived.items():
         bad = ~np.isfinite(values)
         if bad.any():  # finite inputs can still overflow in a unit or frame conversion (1e308 ft)
             k = int(np.flatnonzero(bad)[0])
-            raise ParseError(name, f"{label} is out of range after unit/frame conversion", line=int(lines[k]))
+            raise ParseError(name, f"{label} is out of range after unit/frame conversion", line=int(lines[k]),
+                             column=labels.get(label))
     if t.size < MIN_ROWS:
         raise ParseError(name, f"only {t.size} data row(s); at least {MIN_ROWS} are needed", line=None)
+    ok = plausible_rows(name, derived, lines, labels, warnings)
+    if not ok.all():
+        t, lines, v_north, v_east, v_up, height, yaw, lat, lon = (
+            a[ok] for a in (t, lines, v_north, v_east, v_up, height, yaw, lat, lon))
+        airflow = None if airflow is None else (airflow[0][ok], airflow[1][ok])
+        attitude = None if attitude is None else (attitude[0][ok], attitude[1][ok])
+        dji_wind = None if dji_wind is None else (dji_wind[0][ok], dji_wind[1][ok])
+    if airflow is not None:
+        airflow = clean_speeds("airflow", airflow[0], airflow[1], warnings)
+    if dji_wind is not None:
+        dji_wind = clean_speeds("DJI's wind estimate", dji_wind[0], dji_wind[1], warnings)
     with np.errstate(over="ignore", invalid="ignore"):
         t_rel = t - t[0]
         steps = np.diff(t_rel)
@@ -133,6 +156,7 @@ def assemble(
         )
     if arrays["t"].size < MIN_ROWS:
         raise ParseError(name, f"only {arrays['t'].size} distinct timestamp(s); at least {MIN_ROWS} are needed")
+    check_span(name, arrays["t"], arrays["lines"], time_column)
     lat, lon = arrays["lat"], arrays["lon"]
     fix = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0.0) & (lon == 0.0))
     fix &= (np.abs(lat) <= 90.0) & (np.abs(lon) <= 180.0)
@@ -148,6 +172,10 @@ def assemble(
             start_utc = datetime.fromtimestamp(epoch_at_t0 + t0, tz=UTC)
         except (OverflowError, OSError, ValueError):
             warnings.append("the log's UTC clock is out of range: start time not set")
+        if start_utc is not None and not (MIN_START_UTC <= start_utc < MAX_START_UTC):
+            warnings.append(f"the log's UTC clock says {start_utc:%Y-%m-%d}, outside {MIN_START_UTC.year}-"
+                            f"{MAX_START_UTC.year - 1}: start time not set")
+            start_utc = None
     yaw = np.mod(arrays["yaw"], 360.0)
     yaw = np.where(yaw >= 360.0, 0.0, yaw)  # np.mod(-1e-17, 360) rounds to 360.0
     extra = {}

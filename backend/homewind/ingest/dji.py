@@ -146,6 +146,9 @@ def parse_sniffed(data: bytes, name: str, sniffed: Sniffed, *, utc_offset_h: flo
         attitude=attitude,
         attitude_columns=attitude_columns,
         dji_wind=wind,
+        columns={"v_north": roles["v_north"].column.raw, "v_east": roles["v_east"].column.raw,
+                 "v_up": f"{roles['v_down'].column.raw} (negated: up)", "height": roles["height"].column.raw,
+                 "yaw": roles["yaw"].column.raw},
     )
 
 

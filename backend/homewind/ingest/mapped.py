@@ -372,8 +372,24 @@ def _convert(name: str, m: dict, numeric: dict[str, ColumnName], table: Table, c
         yaw=yaw, lat=col.get("lat", np.full(n, np.nan)), lon=col.get("lon", np.full(n, np.nan)),
         warnings=warnings, epoch_at_t0=epoch, airflow=airflow, airflow_meta=meta,
         time_column=numeric["time"].raw, aircraft=m.get("aircraft"),
-        attitude=attitude, attitude_columns=attitude_columns,
+        attitude=attitude, attitude_columns=attitude_columns, columns=_labels(m, numeric),
     )
+
+
+def _labels(m: dict, numeric: dict[str, ColumnName]) -> dict[str, str]:
+    """role -> the header column it came from, for assemble's errors (derived roles say so)."""
+    raw = {k: c.raw for k, c in numeric.items()}
+    out = {k: raw[k] for k in ("v_north", "v_east", "height", "yaw") if k in raw}
+    if m["velocity_frame"] == "body_flu" and "v_forward" in raw:
+        rotated = f"(rotated from {raw['v_forward']}, {raw['v_left']})"
+        out.update(v_north=f"v_north {rotated}", v_east=f"v_east {rotated}")
+    if "v_up" in raw:
+        out["v_up"] = raw["v_up"]
+    elif "v_down" in raw:
+        out["v_up"] = f"{raw['v_down']} (negated: up)"
+    elif "height" in raw:
+        out["v_up"] = f"v_up (derived from {raw['height']})"
+    return out
 
 
 def _attitude(m: dict, numeric: dict[str, ColumnName], table: Table,

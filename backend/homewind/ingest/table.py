@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from homewind.errors import ParseError
+from homewind.errors import ParseError, number
 from homewind.ingest.columns import ColumnName
 from homewind.ingest.rowscan import scan_rows
 
@@ -257,7 +257,7 @@ def _check_required(table: Table, name: str, required: dict[str, ColumnName]) ->
     for role, col in required.items():
         value = table.numeric[role][k]
         if not np.isfinite(value):
-            what = "is empty" if np.isnan(value) else f"is {value!r}, not a finite number"
+            what = "is empty" if np.isnan(value) else f"is {number(value)}, not a finite number"
             raise ParseError(name, f"the value {what}; a number is required", line=int(table.lines[k]), column=col.raw)
 
 
