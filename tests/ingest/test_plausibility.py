@@ -180,3 +180,12 @@ def test_whatever_the_numbers_an_accepted_flight_is_inside_the_limits(cells):
     assert np.all(np.abs(f.height) <= MAX_HEIGHT_M)
     assert np.all(np.diff(f.t) <= MAX_GAP_S) and f.duration_s <= MAX_DURATION_S
     assert np.isfinite(reconstruct(f).drift_max_m)
+
+
+def test_an_anemometer_time_no_clock_shows_is_an_unreadable_time_not_the_end_of_the_log():
+    from homewind.ingest.trisonica import parse_trisonica
+
+    rows = ["epoch,U,V\n"] + [f"{1_700_000_000 + k * 0.2:.1f},1.0,2.0\n" for k in range(30)]
+    rows[10] = "1e300,1.0,2.0\n"  # before: every record after it had "a clock going backwards"
+    log = parse_trisonica("".join(rows).encode(), "a.csv")
+    assert log.samples == 29 and log.samples_valid == 29 and any("a.csv:11:" in w for w in log.warnings)

@@ -16,6 +16,7 @@ from datetime import datetime, tzinfo
 import numpy as np
 
 from homewind.errors import ParseError
+from homewind.ingest.plausible import MAX_ABS_TIME_S
 from homewind.ingest.trisonica_records import ISO, NUM_FULL, Collector, check_value, iso_to_epoch, start_epoch
 
 TIME_COLUMNS = ("timestamp", "time", "datetime", "date_time", "utc", "time_utc", "epoch", "unix_time",
@@ -76,6 +77,8 @@ def read_csv(lines: list[str], header: int, col: Collector, naive_tz: tzinfo | N
             elif NUM_FULL.match(raw):
                 t = float(raw)
                 this = "abs" if t >= 1e9 else "rel"
+                if abs(t) > MAX_ABS_TIME_S:  # no clock shows that: one such row would invalidate all after it
+                    t = np.nan
         except (ValueError, OverflowError, OSError):
             t = np.nan
         kind = kind or (this if np.isfinite(t) else None)
