@@ -40,6 +40,17 @@ def test_unknown_flight_is_404(lib_client, method, path):
     assert "nope" in err(r, 404, "not_found")["message"]
 
 
+def test_an_absurd_id_is_not_echoed_whole(lib_client):
+    # issue 14: a 10 MB id came back as a 10 MB body; ids are cut to 64 characters in messages
+    e = err(lib_client.get("/api/flights/" + "a" * 60_000), 404, "not_found")
+    assert e["message"] == f"no flight with id {'a' * 64!r}… (60000 characters)"
+    r = lib_client.post("/api/evaluate", json={**FAST, "flight_ids": ["b" * 10_000_000]})
+    assert len(r.content) < 1000 and "(10000000 characters)" in err(r, 404, "not_found")["message"]
+    e = err(lib_client.get("/api/nope/" + "c" * 50_000), 404, "not_found")
+    assert len(e["message"]) < 300 and e["message"].endswith("(50010 characters)")  # "/api/nope/" + 50 000
+    assert "nope" in err(lib_client.get("/api/flights/nope"), 404, "not_found")["message"]  # short ids as before
+
+
 def test_evaluate_with_an_unknown_flight_is_404(lib_client):
     ids = sample_ids(lib_client)
     err(lib_client.post("/api/evaluate", json={**FAST, "flight_ids": [ids["calm"], "nope"]}), 404, "not_found")

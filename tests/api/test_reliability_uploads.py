@@ -5,6 +5,8 @@ glitch is dropped with a warning and the flight then rescues and exports (it ans
 
 from __future__ import annotations
 
+import socket
+
 import httpx
 import pytest
 
@@ -63,3 +65,22 @@ def test_impossible_values_are_refused_or_cleaned_at_upload(serve):
         assert {m["method"] for m in r.json()["results"]} >= {"replay", "triangle", "wpm"}
         r = c.post(f"/api/flights/{fid}/export/csv", json=FEW_DRAWS)
         assert r.status_code == 200, r.text
+
+
+def test_a_path_of_absurd_length_costs_little(serve):
+    srv = serve()
+    for n in (100_000, 10_000_000):  # uvicorn answers the first, and drops the second unread
+        s = socket.create_connection(("127.0.0.1", srv.port), timeout=30)
+        reply = b""
+        try:
+            s.sendall(f"GET /api/flights/{'a' * n} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n".encode())
+            while chunk := s.recv(65536):
+                reply += chunk
+        except OSError:  # the server closed the connection while we were still sending
+            pass
+        finally:
+            s.close()
+        assert len(reply) < 2000, reply[:200]
+        if reply:
+            assert reply.startswith((b"HTTP/1.1 404", b"HTTP/1.1 400", b"HTTP/1.1 414", b"HTTP/1.1 431")), reply[:200]
+    assert httpx.get(srv.url + "/api/health", timeout=10).status_code == 200  # and it still serves

@@ -141,7 +141,8 @@ def test_unrecognised_csv():
 
 
 def test_unsupported_separator():
-    assert "separator" in err("sep=;\n" + airdata(3)).message
+    assert "separator '|' is not supported" in err("sep=|\n" + airdata(3)).message
+    assert "sep=; but the header holds no ';'" in err("sep=;\n" + airdata(3)).message
 
 
 def test_error_dict_has_file_line_column():

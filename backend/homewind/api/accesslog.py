@@ -17,6 +17,8 @@ import time
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from homewind.api.errors import PATH_ECHO_CHARS, echo
+
 log = logging.getLogger("homewind.access")
 LEVELS = ("critical", "error", "warning", "info", "debug")
 
@@ -48,7 +50,9 @@ class AccessLog:
             await self.app(scope, receive, watch)
         finally:
             route = scope.get("route")
-            line = {"event": "request", "method": scope["method"], "path": scope["path"],
+            path = scope["path"]  # an absurd path is cut as in error messages (api.errors.echo)
+            line = {"event": "request", "method": scope["method"],
+                    "path": path if len(path) <= PATH_ECHO_CHARS else echo(path, PATH_ECHO_CHARS, quote=False),
                     "route": getattr(route, "path", None), "status": seen["status"],
                     "ms": round((time.perf_counter() - start) * 1e3, 1), "bytes": seen["bytes"]}
             if seen["cache"]:

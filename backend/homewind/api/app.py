@@ -30,6 +30,7 @@ from homewind import __version__
 from homewind.api import errors, openapi
 from homewind.api.accesslog import AccessLog
 from homewind.api.cache import ResultCache
+from homewind.api.errors import PATH_ECHO_CHARS, echo
 from homewind.api.guards import BodyLimit, TokenGuard
 from homewind.api.routers import analyses, exports, flights, health, replay, report, samples
 from homewind.api.runner import AnalysisRunner
@@ -70,11 +71,11 @@ def _mount_frontend(app: FastAPI, frontend_dir: Path) -> None:
     async def frontend_file(path: str, request: Request):
         if path == "api" or path.startswith("api/"):
             if request.method == "HEAD":  # HEAD is for the static files; the API answers GET only
-                raise HTTPException(405, f"HEAD /{path}: the API takes GET (and POST/DELETE where documented)")
-            raise HTTPException(404, f"no route GET /{path}")
+                raise HTTPException(405, f"HEAD {echo('/' + path, PATH_ECHO_CHARS, quote=False)}: the API takes GET (and POST/DELETE where documented)")
+            raise HTTPException(404, f"no route GET {echo('/' + path, PATH_ECHO_CHARS, quote=False)}")
         found = resolve(frontend_dir, path)
         if found is None:
-            raise HTTPException(404, f"no file /{path}")
+            raise HTTPException(404, f"no file {echo('/' + path, PATH_ECHO_CHARS, quote=False)}")
         return await assets.file(request, found, APP_CACHE_CONTROL)
 
 

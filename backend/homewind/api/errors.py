@@ -36,6 +36,27 @@ log = logging.getLogger("homewind.api")
 # Form/JSON fields whose content is parsed as a request (not a file): a ParseError naming one
 # of these is the client's request being malformed, i.e. 422 rather than 400.
 REQUEST_FIELDS = frozenset({"request", "mapping", "anemometer_order"})
+# A client's text echoed in a message (a flight id, a path, a name from a bundle) is cut to this many
+# characters: ids are 12 hex digits, and a 10 MB id must not come back as a 10 MB error body.
+ECHO_CHARS = 64
+# The longest message a response carries (a backstop for any other echo; ours are a few hundred).
+MAX_MESSAGE_CHARS = 2000
+
+
+PATH_ECHO_CHARS = 200  # a URL path echoed in a 404 / 405 message
+
+
+def echo(text: object, limit: int = ECHO_CHARS, quote: bool = True) -> str:
+    """A client's text for a message (``repr`` unless ``quote`` is False), cut to ``limit`` characters
+    with "…" and its length when longer."""
+    text = str(text)
+    shown = text if len(text) <= limit else text[:limit]
+    shown = repr(shown) if quote else shown
+    return shown if len(text) <= limit else f"{shown}… ({len(text)} characters)"
+
+
+def _capped(message: str) -> str:
+    return message if len(message) <= MAX_MESSAGE_CHARS else message[:MAX_MESSAGE_CHARS] + "…"
 
 
 class Conflict(HomewindError):
@@ -79,7 +100,7 @@ def status_for(exc: HomewindError) -> int:
 
 def error_body(code: str, message: str, **extra) -> dict:
     """``{"error": {...}}`` with ``None`` extras left out."""
-    err = {"code": code, "message": message}
+    err = {"code": code, "message": _capped(message)}
     err.update({k: v for k, v in extra.items() if v is not None})
     return {"error": err}
 
@@ -87,7 +108,9 @@ def error_body(code: str, message: str, **extra) -> dict:
 def error_response(exc: HomewindError) -> JSONResponse:
     """The JSON response for one of our errors."""
     headers = {"WWW-Authenticate": "Bearer"} if isinstance(exc, Unauthorized) else None
-    return JSONResponse({"error": exc.to_dict()}, status_code=status_for(exc), headers=headers)
+    body = exc.to_dict()
+    body["message"] = _capped(str(body.get("message", "")))
+    return JSONResponse({"error": body}, status_code=status_for(exc), headers=headers)
 
 
 async def _homewind_handler(request: Request, exc: HomewindError) -> JSONResponse:
@@ -99,7 +122,7 @@ async def _http_handler(request: Request, exc: StarletteHTTPException) -> JSONRe
     code = codes.get(exc.status_code, f"http_{exc.status_code}")
     message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
     if exc.status_code == 404 and message == "Not Found":
-        message = f"no route {request.method} {request.url.path}"
+        message = f"no route {request.method} {echo(request.url.path, PATH_ECHO_CHARS, quote=False)}"
     return JSONResponse(error_body(code, message), status_code=exc.status_code, headers=exc.headers)
 
 

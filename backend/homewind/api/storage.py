@@ -37,10 +37,13 @@ from pathlib import Path
 import numpy as np
 
 from homewind.api import datalock
+from homewind.api.errors import echo
 from homewind.errors import NotFound
 from homewind.flight import FLOAT_FIELDS, OPTIONAL_FLOAT_FIELDS, AirflowMeta, Flight
 from homewind.service.bundle import PARSER_VERSION  # one definition: bundles made by the CLI carry it too
 
+# Flight ids are secrets.token_hex(6), 12 characters; anything longer than this is no id of ours.
+MAX_ID_CHARS = 64
 _ARRAY_FIELDS = FLOAT_FIELDS + OPTIONAL_FLOAT_FIELDS + ("gnss_valid", "airflow_valid")
 
 _SCHEMA = """
@@ -298,9 +301,12 @@ class Library:
 
     # -- reading ---------------------------------------------------------------------
     def _fetch(self, flight_id: str) -> sqlite3.Row:
-        r = self._conn().execute("SELECT * FROM flights WHERE id = ?", (flight_id,)).fetchone()
+        # ids are 12 hex digits: an absurdly long one is not looked up (nor echoed whole, api.errors.echo)
+        r = None
+        if len(flight_id) <= MAX_ID_CHARS:
+            r = self._conn().execute("SELECT * FROM flights WHERE id = ?", (flight_id,)).fetchone()
         if r is None:
-            raise NotFound(f"no flight with id {flight_id!r}")
+            raise NotFound(f"no flight with id {echo(flight_id)}")
         return r
 
     @staticmethod

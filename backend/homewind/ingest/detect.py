@@ -31,6 +31,9 @@ from dataclasses import dataclass
 from homewind.errors import ParseError, RawFlightRecordError
 from homewind.ingest.columns import ColumnName, split_name
 
+# a number written with a decimal comma: "47,123", "-0,5" (a comma-separated file never has one in a cell)
+_DECIMAL_COMMA = re.compile(r"^[-+]?\d+,\d+(?:[eE][-+]?\d+)?$")
+SEMICOLON_SAMPLE_LINES = 50  # data rows looked at for decimal commas
 HEAD_BYTES = 65536  # enough for any header line we have seen (FlightReader: ~7 kB, 227 columns)
 EXPORT_HINT = (
     "export a CSV first: upload the record to Airdata (airdata.com), PhantomHelp "
@@ -54,6 +57,8 @@ class Sniffed:
     dialect: str | None  # None when no DJI dialect matched (mapped CSVs)
     encoding: str  # "utf-8" or "latin-1"
     has_sep_line: bool
+    delimiter: str = ","  # ";" for a spreadsheet's semicolon-separated save (semicolon_format)
+    decimal: str = "."  # "," when that save writes decimal commas
 
 
 def decode_text(data: bytes) -> tuple[str, str]:
@@ -171,10 +176,13 @@ def sniff(data: bytes, name: str) -> Sniffed:
     while lines and not lines[0].strip():
         offset_chars += len(lines.pop(0))
         line_no += 1
+    declared = None
     if lines and lines[0].strip().lower().replace('"', "").startswith("sep="):
         sep = lines[0].strip().replace('"', "")[4:]
-        if sep not in (",", ""):
-            raise ParseError(name, f"separator {sep!r} is not supported; expected sep=,", line=line_no)
+        if sep not in (",", ";", ""):
+            raise ParseError(name, f"separator {sep!r} is not supported; expected sep=, (or sep=; from a "
+                             f"spreadsheet)", line=line_no)
+        declared = sep or ","
         offset_chars += len(lines.pop(0))
         line_no += 1
         has_sep = True
@@ -183,14 +191,36 @@ def sniff(data: bytes, name: str) -> Sniffed:
     header_text = lines[0]
     if len(lines) == 1 and len(data) > HEAD_BYTES:
         raise ParseError(name, f"the header line is longer than {HEAD_BYTES} bytes", line=line_no)
-    cells = next(csv.reader([header_text.rstrip("\r\n")]), [])
+    if declared == ";" and ";" not in header_text:
+        raise ParseError(name, "the first line says sep=; but the header holds no ';'", line=line_no)
+    delimiter, decimal = semicolon_format(header_text, lines[1:SEMICOLON_SAMPLE_LINES + 1], declared)
+    cells = next(csv.reader([header_text.rstrip("\r\n")], delimiter=delimiter), [])
     columns = [split_name(c, i) for i, c in enumerate(cells)]
     # byte offset of the header: encode the skipped prefix back with the same codec
     prefix = head[:offset_chars]
     header_offset = len(prefix.encode("utf-8" if encoding == "utf-8" else "latin-1"))
     if data.startswith(b"\xef\xbb\xbf"):
         header_offset += 3
-    return Sniffed(line_no, header_offset, columns, detect_dialect(columns, has_sep), encoding, has_sep)
+    return Sniffed(line_no, header_offset, columns, detect_dialect(columns, has_sep), encoding, has_sep,
+                   delimiter, decimal)
+
+
+def semicolon_format(header: str, rows: list[str], declared: str | None) -> tuple[str, str]:
+    """(delimiter, decimal mark) of a CSV: ``(";", ",")`` or ``(";", ".")`` for a spreadsheet's
+    semicolon-separated save, ``(",", ".")`` otherwise.
+
+    A spreadsheet in a locale whose decimal mark is a comma (most of Europe) saves "CSV" with ``;``
+    between cells and ``,`` inside numbers, sometimes after a ``sep=;`` line. It is read as such when
+    that is unambiguous: the header has ``;`` and no ``,`` (no DJI or research header name holds
+    either), or ``sep=;`` says so. The decimal mark is ``,`` when a data cell of the first
+    SEMICOLON_SAMPLE_LINES rows is a number with a comma (``47,123``): with ``;`` between cells a
+    comma can be nothing else (spreadsheets write no thousands separators in CSV).
+    """
+    text = header.rstrip("\r\n")
+    if declared == "," or (declared is None and (";" not in text or "," in text)):
+        return ",", "."
+    decimal_comma = any(_DECIMAL_COMMA.match(cell.strip()) for row in rows for cell in row.split(";"))
+    return ";", "," if decimal_comma else "."
 
 
 def detect_dialect(columns: list[ColumnName], has_sep_line: bool = False) -> str | None:
@@ -233,6 +263,14 @@ def not_a_flight_log(data: bytes, name: str, sniffed: Sniffed) -> ParseError:
         return ParseError(
             name,
             "this looks like a TriSonica anemometer log, not a flight log: upload it as the anemometer file",
+            line=sniffed.header_line,
+        )
+    header = head.split(b"\n", 1)[0]
+    if sniffed.delimiter == "," and header.count(b";") >= 2 and len(sniffed.columns) <= header.count(b";"):
+        return ParseError(
+            name,
+            "the file looks semicolon-separated (a spreadsheet's save), but its header also holds commas, so "
+            "where its cells end is ambiguous: export it again with commas as the separator",
             line=sniffed.header_line,
         )
     if len(sniffed.columns) <= 1 and b"\t" in head.split(b"\n", 1)[0]:

@@ -113,6 +113,8 @@ def parse_sniffed(data: bytes, name: str, sniffed: Sniffed, *, utc_offset_h: flo
         columns=sniffed.columns,
         # djiparsetxt leaves commas unquoted in its free-text columns: rows a little wider than the header
         free_text_commas=dialect == "djiparsetxt",
+        delimiter=sniffed.delimiter,
+        decimal=sniffed.decimal,
     )
     n = table.rows
     col = table.numeric

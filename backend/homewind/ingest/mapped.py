@@ -292,7 +292,7 @@ def parse_mapped_csv(data: bytes, name: str, mapping: str | dict) -> Flight:
     data = normalise_encoding(data)
     sniffed = sniff(data, name)
     by_name: dict[str, ColumnName] = {}
-    for c in sniffed.columns:
+    for c in sniffed.columns:  # a duplicate name: the first copy (table.read_table compares the copies)
         by_name.setdefault(c.raw.strip().strip('"').strip(), c)
 
     def column(key: str, label: str | None = None) -> ColumnName:
@@ -326,7 +326,8 @@ def parse_mapped_csv(data: bytes, name: str, mapping: str | dict) -> Flight:
     optional = ("lat", "lon") + _AIRFLOW_KEYS + lenient
     required = tuple(k for k in numeric if k not in optional)
     table = read_table(data, name, sniffed.header_line, sniffed.header_offset, numeric, text, required,
-                       lenient=tuple(k for k in lenient if k in numeric), columns=sniffed.columns)
+                       lenient=tuple(k for k in lenient if k in numeric), columns=sniffed.columns,
+                       delimiter=sniffed.delimiter, decimal=sniffed.decimal)
     col, n = table.numeric, table.rows
     warnings = list(table.warnings) + preset_warnings
     if n < 2:

@@ -20,7 +20,11 @@ Missing-value policy (decided here, used by every parser):
   and is counted in ``Table.coerced``; they take no part in the empty-row and required-cell rules.
   *Full-text* columns are read as text on every row (``Table.full_text``, indexed like the
   file's rows, see :meth:`Table.full_text_at`), for values such as compass words;
-* a cell of spaces only is an empty cell (so a last line of spaces is a blank line, dropped).
+* a cell of spaces only is an empty cell (so a last line of spaces is a blank line, dropped);
+* **duplicate column names** (the same name twice, spaces and quotes aside) of a numeric column
+  read: the first copy is read; when both copies hold the same values that is a warning naming
+  both positions, when they differ a :class:`ParseError` naming both positions and the first line
+  where they differ (which copy is right cannot be told).
 
 Bounded parsing (:func:`check_rows`, before pandas sees the bytes; :mod:`homewind.ingest.rowscan`):
 
@@ -112,31 +116,40 @@ def read_table(
     *,
     columns: list[ColumnName],
     free_text_commas: bool = False,
+    delimiter: str = ",",
+    decimal: str = ".",
 ) -> Table:
     """Read ``numeric`` and ``text`` columns (role -> header column) below the header.
 
     ``required`` roles must be finite numbers on every kept row; ``lenient`` roles (among
     ``numeric``) never fail; ``full_text`` columns are read as text on every row (policy in
     the module docstring). ``columns`` is the whole header (its width bounds the rows, see
-    :func:`check_rows`; ``free_text_commas`` for djiparsetxt). Raises :class:`ParseError` with
+    :func:`check_rows`; ``free_text_commas`` for djiparsetxt); ``delimiter`` and ``decimal`` as the
+    sniffer found them (``;`` and ``,`` for a spreadsheet's semicolon save). Raises :class:`ParseError` with
     1-based file line and the column name as written.
     """
     text = text or {}
     full_text = full_text or {}
     used = sorted({c.index for c in (*numeric.values(), *text.values(), *full_text.values())})
-    notes = check_rows(data, name, header_line, header_offset, columns, used, free_text_commas)
-    df, position = _read(data, name, header_line, header_offset, sorted({c.index for c in numeric.values()}))
+    notes = check_rows(data, name, header_line, header_offset, columns, used, free_text_commas, delimiter)
+    fmt = {"sep": delimiter, "decimal": decimal}
+    if delimiter != ",":
+        notes.append(f"read as a spreadsheet's {'semicolon' if delimiter == ';' else repr(delimiter)}-separated save"
+                     + (" with decimal commas" if decimal == "," else ""))
+    copies = duplicate_columns(columns, numeric)
+    read = {c.index for c in numeric.values()} | {c.index for cs in copies.values() for c in cs}
+    df, position = _read(data, name, header_line, header_offset, sorted(read), fmt)
     lines = header_line + 1 + np.arange(len(df), dtype=np.int64)
     table = Table({}, {}, lines, warnings=notes)
     if text:
         # wall clocks are only needed near the start (first tick, first valid stamp): reading
         # TEXT_ROWS of them instead of every row saves most of the cost of building strings
-        tdf, tpos = _read(data, name, header_line, header_offset, sorted({c.index for c in text.values()}),
+        tdf, tpos = _read(data, name, header_line, header_offset, sorted({c.index for c in text.values()}), fmt,
                           nrows=TEXT_ROWS, as_text=True)
         for role, col in text.items():
             table.text[role] = tdf.iloc[:, tpos[col.index]].to_numpy(dtype=object, na_value=None)
     if full_text:
-        fdf, fpos = _read(data, name, header_line, header_offset, sorted({c.index for c in full_text.values()}),
+        fdf, fpos = _read(data, name, header_line, header_offset, sorted({c.index for c in full_text.values()}), fmt,
                           as_text=True)
         for role, col in full_text.items():
             values = fdf.iloc[:, fpos[col.index]].to_numpy(dtype=object, na_value=None)
@@ -145,15 +158,21 @@ def read_table(
     for role, col in numeric.items():
         series = df.iloc[:, position[col.index]]
         if role in lenient:
-            table.numeric[role], table.coerced[role] = _to_float_lenient(series)
+            table.numeric[role], table.coerced[role] = _to_float_lenient(series, decimal)
         else:
-            table.numeric[role] = _to_float(series, col, name, lines)
+            table.numeric[role] = _to_float(series, col, name, lines, decimal)
+    for role, others in copies.items():
+        col = numeric[role]
+        mine = _to_float_lenient(df.iloc[:, position[col.index]], decimal)[0]
+        for other in others:
+            theirs = _to_float_lenient(df.iloc[:, position[other.index]], decimal)[0]
+            table.warnings.append(_compare_copies(name, col, other, mine, theirs, lines))
     _drop_empty_rows(table, [r for r in numeric if r not in lenient])
     _check_required(table, name, {r: numeric[r] for r in required if r in numeric})
     return table
 
 
-def _read(data: bytes, name: str, header_line: int, header_offset: int, indices: list[int],
+def _read(data: bytes, name: str, header_line: int, header_offset: int, indices: list[int], fmt: dict,
           nrows: int | None = None, as_text: bool = False) -> tuple[pd.DataFrame, dict[int, int]]:
     """pandas C-engine read of the columns at ``indices``; returns the frame and index -> position."""
     try:
@@ -171,6 +190,7 @@ def _read(data: bytes, name: str, header_line: int, header_offset: int, indices:
             # never take the first column for an index when a row is longer than the header (an
             # unquoted comma in a text cell): the columns keep their header positions
             index_col=False,
+            **fmt,  # sep and decimal
         )
     except (ValueError, pd.errors.ParserError, OverflowError, IndexError) as exc:
         raise _pandas_error(name, header_line, exc) from None
@@ -190,6 +210,39 @@ def _pandas_error(name: str, header_line: int, exc: Exception) -> ParseError:
     return ParseError(name, f"the CSV is malformed ({msg})", line=line)
 
 
+def duplicate_columns(columns: list[ColumnName], numeric: dict[str, ColumnName]) -> dict[str, list[ColumnName]]:
+    """role -> the other header columns with the same name as its column (spaces and quotes aside)."""
+    def label(c: ColumnName) -> str:
+        return c.raw.strip().strip('"').strip()
+
+    out: dict[str, list[ColumnName]] = {}
+    for role, col in numeric.items():
+        others = [c for c in columns if c.index != col.index and label(c) == label(col)]
+        if others:
+            out[role] = others
+    return out
+
+
+def _compare_copies(name: str, col: ColumnName, other: ColumnName, mine: np.ndarray, theirs: np.ndarray,
+                    lines: np.ndarray) -> str:
+    """The duplicate-column rule: two copies that hold the same values are a warning (the one read is
+    named), copies that differ are a ParseError at the first line where they do."""
+    label = col.raw.strip().strip('"').strip()
+    where = f"columns {col.index + 1} and {other.index + 1} are both named {label!r}"
+    differ = ~((mine == theirs) | (np.isnan(mine) & np.isnan(theirs)))
+    if differ.any():
+        k = int(np.flatnonzero(differ)[0])
+        raise ParseError(name, f"{where} and hold different values (here {number(mine[k])} and {number(theirs[k])}): "
+                         f"remove or rename the wrong one", line=int(lines[k]), column=col.raw)
+    return f"{where} and hold the same values: column {col.index + 1} read"
+
+
+def _points(series: pd.Series, decimal: str) -> pd.Series:
+    """Text cells with a decimal comma written with a point (pandas' own ``decimal`` misses a column
+    that mixes both, e.g. a spreadsheet's "47,5" next to an untouched "47.5")."""
+    return series.astype(str).str.replace(",", ".", regex=False).where(series.notna()) if decimal == "," else series
+
+
 def _present(series: pd.Series) -> np.ndarray:
     """Cells that hold something: neither empty nor spaces only (a line of spaces is a blank line)."""
     present = series.notna().to_numpy()
@@ -198,11 +251,11 @@ def _present(series: pd.Series) -> np.ndarray:
     return present
 
 
-def _to_float(series: pd.Series, col: ColumnName, name: str, lines: np.ndarray) -> np.ndarray:
+def _to_float(series: pd.Series, col: ColumnName, name: str, lines: np.ndarray, decimal: str = ".") -> np.ndarray:
     """Column -> float64; the first cell that is not a number is a ParseError."""
     if series.dtype.kind in "fiu":
         return series.to_numpy(dtype=np.float64, na_value=np.nan)
-    values = pd.to_numeric(series, errors="coerce")
+    values = pd.to_numeric(_points(series, decimal), errors="coerce")
     bad = values.isna().to_numpy() & _present(series)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
@@ -213,14 +266,14 @@ def _to_float(series: pd.Series, col: ColumnName, name: str, lines: np.ndarray) 
     return values.to_numpy(dtype=np.float64, na_value=np.nan)
 
 
-def _to_float_lenient(series: pd.Series) -> tuple[np.ndarray, int]:
+def _to_float_lenient(series: pd.Series, decimal: str = ".") -> tuple[np.ndarray, int]:
     """Column -> float64 where junk and non-finite cells are NaN; also the number of such cells
     (empty cells are not counted: an optional column may well be empty)."""
     if series.dtype.kind in "fiu":
         values = series.to_numpy(dtype=np.float64, na_value=np.nan)
         junk = 0
     else:
-        coerced = pd.to_numeric(series, errors="coerce")
+        coerced = pd.to_numeric(_points(series, decimal), errors="coerce")
         junk = int(np.count_nonzero(coerced.isna().to_numpy() & _present(series)))
         values = coerced.to_numpy(dtype=np.float64, na_value=np.nan)
     junk += int(np.count_nonzero(np.isinf(values)))  # "1e400", "inf": numbers, but no reading
@@ -277,7 +330,7 @@ def _data_start(data: bytes, header_offset: int) -> int:
 
 
 def check_rows(data: bytes, name: str, header_line: int, header_offset: int, columns: list[ColumnName],
-               used: list[int], free_text_commas: bool = False) -> list[str]:
+               used: list[int], free_text_commas: bool = False, delimiter: str = ",") -> list[str]:
     """Refuse rows wider than the header, and rows so short that pandas would pad more cells than the
     file has bytes (module docstring); returns the warnings of the rows tolerated.
 
@@ -290,7 +343,7 @@ def check_rows(data: bytes, name: str, header_line: int, header_offset: int, col
     """
     width = len(columns)
     start = _data_start(data, header_offset)
-    scan = scan_rows(data, start, width)
+    scan = scan_rows(data, start, width, delimiter.encode())
     notes: list[str] = []
     if scan.first_wide is not None:
         first_line = header_line + 1 + scan.first_wide
@@ -298,7 +351,7 @@ def check_rows(data: bytes, name: str, header_line: int, header_offset: int, col
         if not (free_text_commas and text_cols):
             raise _wide_row(name, first_line, scan.first_wide_fields, columns, "")
         if scan.max_fields > width + MAX_FREE_TEXT_EXTRA_FIELDS:
-            over = scan_rows(data, start, width + MAX_FREE_TEXT_EXTRA_FIELDS)
+            over = scan_rows(data, start, width + MAX_FREE_TEXT_EXTRA_FIELDS, delimiter.encode())
             raise _wide_row(name, header_line + 1 + (over.first_wide or 0), over.first_wide_fields, columns,
                             f" (more than the {MAX_FREE_TEXT_EXTRA_FIELDS} extra fields unquoted commas in a "
                             f"text cell could explain)")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Body, Depends
 
+from homewind.api.errors import echo
 from homewind.api.jsonable import RenderedJSON, dumps
 from homewind.api.models import ReplayReport
 from homewind.api.openapi import bearer
@@ -44,7 +45,7 @@ def library_loader(library: Library):
         pick = pick or next((r for r in rows if same(r, rec)), None)
         if pick is None:
             sha = (rec.get("sha256") or {}).get("log", "?")
-            raise NotFound(f"{where}: no flight in this library is {rec.get('name')!r} (log sha256 {sha[:12]}…, "
+            raise NotFound(f"{where}: no flight in this library is {echo(rec.get('name'))} (log sha256 {sha[:12]}…, "
                            "loaded with the same options); upload it, then replay")
         return library.load_flight(pick["id"])
 
