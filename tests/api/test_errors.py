@@ -230,6 +230,10 @@ def test_row_limit_is_413_naming_file_and_limit(make_client):
     c = make_client(max_rows=1000)
     e = err(c.post("/api/flights", files={"log": ("calm.csv", sample_file("calm"))}), 413, "limit_exceeded")
     assert e["file"] == "calm.csv" and e["limit"] == 1000 and e["unit"] == "lines"
+    # lines ended by a lone \r (which the parsers read) count too: they used to count as one line
+    cr_only = sample_file("calm").replace(b"\r\n", b"\n").replace(b"\n", b"\r")
+    e = err(c.post("/api/flights", files={"log": ("mac.csv", cr_only)}), 413, "limit_exceeded")
+    assert e["file"] == "mac.csv"
 
 
 def test_token_guards_writes_only(make_client):

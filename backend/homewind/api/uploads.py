@@ -93,7 +93,9 @@ def _json_or_text(raw: str, key: str):
 
 
 def _check_rows(data: bytes, file: str, max_rows: int) -> None:
-    lines = data.count(b"\n") + (0 if data.endswith(b"\n") or not data else 1)
+    # lines end with \n, \r\n or a lone \r (old Mac saves, which the parsers read): count the commoner
+    ends = max(data.count(b"\n"), data.count(b"\r"))
+    lines = ends + (0 if data.endswith((b"\n", b"\r")) or not data else 1)
     if lines > max_rows:
         raise LimitExceeded("rows", max_rows, "lines", file=file)
 
