@@ -215,9 +215,12 @@ def duplicate_columns(columns: list[ColumnName], numeric: dict[str, ColumnName])
     def label(c: ColumnName) -> str:
         return c.raw.strip().strip('"').strip()
 
+    by_label: dict[str, list[ColumnName]] = {}
+    for c in columns:
+        by_label.setdefault(label(c), []).append(c)
     out: dict[str, list[ColumnName]] = {}
     for role, col in numeric.items():
-        others = [c for c in columns if c.index != col.index and label(c) == label(col)]
+        others = [c for c in by_label.get(label(col), []) if c.index != col.index]
         if others:
             out[role] = others
     return out
