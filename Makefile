@@ -38,6 +38,7 @@ bench: setup chromium
 	$(BIN)/python bench/bench_loss_sweep.py
 	$(BIN)/python bench/bench_fleet.py
 	$(BIN)/python bench/bench_api.py
+	$(BIN)/python bench/bench_soak.py
 	$(BIN)/python bench/bench_frontend.py
 
 samples: setup
