@@ -82,18 +82,19 @@ class AnalysisRunner:
             log.exception("starting the first analysis worker failed")
 
     async def run(self, fn: Callable, /, *args, what: str = "the analysis", hint: str = ANALYSIS_HINT,
-                  key: str | None = None, gone: Callable[[], Awaitable[bool]] | None = None):
+                  key: str | None = None, gone: Callable[[], Awaitable[bool]] | None = None, heavy: bool = False):
         """``fn(library, *args)``; AnalysisTimeout (504) after ``timeout_s`` [s].
 
         ``key``: the flight id the task reads (a worker that served it recently is preferred);
-        ``gone``: an async callable, true once the client has disconnected (the work is then stopped).
+        ``gone``: an async callable, true once the client has disconnected (the work is then stopped);
+        ``heavy``: keep it off the worker kept for light requests (:mod:`homewind.api.weight`).
         """
         deadline = time.monotonic() + self.timeout_s  # from submission: queueing counts
         message = f"{what} took longer than the limit of {self.timeout_s:g} s (HOMEWIND_ANALYSIS_TIMEOUT_S); {hint}"
         try:
             if self.isolation == "process":
                 return await self.process_pool().call(fn, args, deadline=deadline, key=key, gone=gone,
-                                                      max_element_steps=self.max_element_steps)
+                                                      max_element_steps=self.max_element_steps, heavy=heavy)
             return await self._run_thread(fn, args, deadline)
         except (TimeoutError, PastDeadline, budget.AnalysisCancelled):  # our clock, or the simulator's
             raise AnalysisTimeout(message) from None

@@ -203,6 +203,7 @@ class WorkerPool:
         self._io = ThreadPoolExecutor(max_workers=size, thread_name_prefix="homewind-worker-io")
         self._closed = False
         self.replaced = 0  # workers killed or retired so far (health and tests read it)
+        self._heavy: tuple[asyncio.AbstractEventLoop, asyncio.Semaphore] | None = None
 
     # -- the pool ---------------------------------------------------------------------
     def _start_worker(self) -> _Worker:
@@ -312,12 +313,35 @@ class WorkerPool:
             wake.get_loop().call_soon_threadsafe(_hand_over, wake, fresh, self)
 
     # -- one call ---------------------------------------------------------------------
+    def _heavy_lane(self) -> asyncio.Semaphore:
+        loop = asyncio.get_running_loop()
+        if self._heavy is None or self._heavy[0] is not loop:  # asyncio primitives belong to one loop
+            self._heavy = (loop, asyncio.Semaphore(max(1, self.size - 1)))
+        return self._heavy[1]
+
     async def call(self, fn: Callable, args: tuple, *, deadline: float, max_element_steps: int | None,
-                   key: str | None = None, gone: Callable[[], Awaitable[bool]] | None = None):
+                   key: str | None = None, gone: Callable[[], Awaitable[bool]] | None = None,
+                   heavy: bool = False):
         """``fn(library, *args)`` in a worker before ``deadline`` (time.monotonic() [s]).
 
+        ``heavy`` calls (:mod:`homewind.api.weight`) run on at most ``size - 1`` workers at once, so
+        one worker stays for light ones (with one worker, they simply share it).
         Raises the task's own exception, :class:`PastDeadline`, :class:`ClientGone` or :class:`WorkerDied`.
         """
+        if not heavy or self.size < 2:
+            return await self._call(fn, args, deadline, max_element_steps, key, gone)
+        lane = self._heavy_lane()
+        try:
+            await asyncio.wait_for(lane.acquire(), max(deadline - time.monotonic(), 0.0))
+        except TimeoutError:
+            raise PastDeadline() from None
+        try:
+            return await self._call(fn, args, deadline, max_element_steps, key, gone)
+        finally:
+            lane.release()
+
+    async def _call(self, fn: Callable, args: tuple, deadline: float, max_element_steps: int | None,
+                    key: str | None, gone: Callable[[], Awaitable[bool]] | None):
         loop = asyncio.get_running_loop()
         worker = await self._acquire(deadline, key)
         seconds = max(deadline - time.monotonic(), 0.0)

@@ -320,8 +320,8 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
 
 
 def simulate(policy: Policy, ctx: ReturnContext, *, draws: int, seed: int, repeat: int = 1,
-             record_wind: bool = False, noise: Noise | None = None) -> SimOutput:
+             record_wind: bool = False, noise: Noise | None = None, charged: bool = False) -> SimOutput:
     """Fly one ``policy`` at one instant over ``draws`` draws (× ``repeat`` cells sharing them)."""
     policy.configure(ctx)
     return simulate_jobs([Job(policy, ctx, repeat=repeat, record_wind=record_wind)], draws=draws, seed=seed,
-                         noise=noise)[0]
+                         noise=noise, charged=charged)[0]

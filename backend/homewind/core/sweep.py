@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from homewind.core import budget
 from homewind.core.methods import WeightedProportion
 from homewind.core.plan import MethodParams, Prepared
 from homewind.core.simulator import simulate
@@ -66,11 +67,11 @@ def _range(spec: tuple[float, float, float], field: str) -> np.ndarray:
 
 
 def _landings(prep: Prepared, params: MethodParams, alpha: np.ndarray, beta: np.ndarray,
-              draws: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+              draws: int, seed: int, charged: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Landing points (configs, draws, 2) and clip flags (configs,) for (alpha, beta) configs."""
     policy = WeightedProportion(np.repeat(alpha, draws), np.repeat(beta, draws), params.sign,
                                 params.epsilon, params.ratio_clip)
-    sim = simulate(policy, prep.ctx, draws=draws, seed=seed, repeat=alpha.size)
+    sim = simulate(policy, prep.ctx, draws=draws, seed=seed, repeat=alpha.size, charged=charged)
     return sim.landing.reshape(alpha.size, draws, 2), sim.clipped.reshape(alpha.size, draws).any(axis=1)
 
 
@@ -91,7 +92,10 @@ def landing_grid(prep: Prepared, params: MethodParams, alpha: np.ndarray, beta: 
             a, b = land[index[1]] - s, land[index[2]] - s
             return s + alpha[:, None, None] * a + beta[:, None, None] * b, "linear"
     per_run = max(1, MAX_BATCH // draws)
-    parts = [_landings(prep, params, alpha[i:i + per_run], beta[i:i + per_run], draws, seed)[0]
+    # the whole grid is charged before its first batch flies: refused at once, not after minutes
+    # (wpm retraces: each element's horizon is the forward steps)
+    budget.charge(alpha.size * draws * prep.ctx.rec.steps)
+    parts = [_landings(prep, params, alpha[i:i + per_run], beta[i:i + per_run], draws, seed, charged=True)[0]
              for i in range(0, alpha.size, per_run)]
     return np.concatenate(parts), "batch"
 

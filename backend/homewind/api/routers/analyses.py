@@ -42,6 +42,7 @@ from homewind.api.schemas import (
 from homewind.api.state import AppState, State
 from homewind.api.storage import Library
 from homewind.api.uploads import UploadForm, load_upload, read_upload
+from homewind.api.weight import is_heavy
 from homewind.core.scenario import PRESETS, field_list, preset_defaults
 from homewind.service import bundle as bundles
 from homewind.service import rescue as rescue_service
@@ -116,7 +117,7 @@ async def _flight_analysis(state: AppState, request: Request, kind: str, flight_
 
     async def make() -> bytes:
         return await state.runner.run(flight_task, kind, flight_id, req, what=f"the {kind}", key=flight_id,
-                                      gone=disconnected(request, cache, key))
+                                      gone=disconnected(request, cache, key), heavy=is_heavy(kind, req))
 
     if cache is None:  # library training depends on the other flights
         return RenderedJSON(await make(), headers={"X-Homewind-Cache": "off"})
@@ -178,7 +179,7 @@ async def evaluate(body: EvaluateRequest, state: State, request: Request) -> Ren
     from N loss moments."""
     ids = list(dict.fromkeys(body.flight_ids))  # a flight named twice is evaluated once
     return RenderedJSON(await state.runner.run(evaluate_task, ids, body.as_request(), state.settings.dask_scheduler,
-                                               what="the evaluation", gone=disconnected(request)))
+                                               what="the evaluation", gone=disconnected(request), heavy=True))
 
 
 def analyze_task(lib: Library, form: UploadForm, req: dict | None) -> bytes:

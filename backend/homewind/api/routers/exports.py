@@ -35,6 +35,7 @@ from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES, METHODS, RESCUE_EXAMPLES, RescueRequest
 from homewind.api.state import AppState, State
 from homewind.api.storage import Library
+from homewind.api.weight import is_heavy
 from homewind.errors import RequestError
 from homewind.flight import Flight
 from homewind.service import bundle as bundles
@@ -108,7 +109,7 @@ async def export(state: AppState, request: Request, flight_id: str, fmt: str, re
     """The export file of ``fmt`` for one stored flight and request (on an analysis worker)."""
     await run_in_threadpool(state.library.get_row, flight_id)  # 404 before any work
     body = await state.runner.run(export_task, flight_id, fmt, req, what="the export", key=flight_id,
-                                  gone=disconnected(request))
+                                  gone=disconnected(request), heavy=is_heavy("rescue", req))
     disposition = f'attachment; filename="homewind-{flight_id}.{fmt}"'
     return Response(body, media_type=MEDIA[fmt], headers={"Content-Disposition": disposition})
 

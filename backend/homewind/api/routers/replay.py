@@ -63,4 +63,6 @@ def replay_task(lib: Library, document: dict) -> bytes:
 async def replay(state: State, request: Request, document: dict = REPLAY_BODY) -> RenderedJSON:
     """Recompute the bundled analysis on the same inputs and compare every value (numbers within a
     round-off tolerance): ``match``, how many were compared, and the first mismatches with their path."""
-    return RenderedJSON(await state.runner.run(replay_task, document, what="the replay", gone=disconnected(request)))
+    # heavy: a bundle may hold any analysis (a sweep, an evaluation); the light lane stays for rescues
+    return RenderedJSON(await state.runner.run(replay_task, document, what="the replay", gone=disconnected(request),
+                                               heavy=True))

@@ -29,6 +29,7 @@ from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import AppState, State
 from homewind.api.storage import Library
+from homewind.api.weight import is_heavy
 from homewind.core.forward import gnss_track
 from homewind.flight import Flight
 from homewind.service import bundle as bundles
@@ -162,7 +163,7 @@ async def report(state: AppState, request: Request, flight_id: str, req: dict) -
     """The report page of one stored flight and request (on an analysis worker)."""
     await run_in_threadpool(state.library.get_row, flight_id)  # 404 before any work
     page = await state.runner.run(report_task, flight_id, req, what="the report", key=flight_id,
-                                  gone=disconnected(request))
+                                  gone=disconnected(request), heavy=is_heavy("rescue", req))
     return HTMLResponse(page, headers={"Content-Disposition": f'inline; filename="homewind-{flight_id}.html"'})
 
 
