@@ -93,18 +93,14 @@ def _rss_bytes() -> int:
         return 0
 
 
-def _worker_main(conn, spec: LibrarySpec, numba_threads: int) -> None:
-    """The worker's loop: ``(fn, args, seconds, max_element_steps)`` in, ``(status, value, rss)`` out."""
+def _worker_main(conn, spec: LibrarySpec) -> None:
+    """The worker's loop: ``(fn, args, seconds, max_element_steps, threads)`` in, ``(status, value, rss)`` out."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group: the server stops us
+    import numba
+
     from homewind.api.storage import Library
     from homewind.core import budget
 
-    try:
-        import numba
-
-        numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))
-    except ImportError:  # pragma: no cover - numba is a dependency
-        pass
     library = Library(spec.data_dir, spec.db_path, cache_size=spec.cache_size)  # reads only: never open()
     while True:
         try:
@@ -113,7 +109,8 @@ def _worker_main(conn, spec: LibrarySpec, numba_threads: int) -> None:
             return
         if message is None:
             return
-        fn, args, seconds, max_steps = message
+        fn, args, seconds, max_steps, threads = message
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
         try:
             with budget.limits(seconds=seconds, max_element_steps=max_steps):
                 reply = ("ok", fn(library, *args))
@@ -127,11 +124,11 @@ def _worker_main(conn, spec: LibrarySpec, numba_threads: int) -> None:
 
 
 class _Worker:
-    def __init__(self, ctx: mp.context.BaseContext, spec: LibrarySpec, numba_threads: int):
+    def __init__(self, ctx: mp.context.BaseContext, spec: LibrarySpec):
         parent, child = ctx.Pipe(duplex=True)
         # not a daemon: a daemonic process may not start processes, and an evaluation on a local
         # Dask cluster (HOMEWIND_DASK_SCHEDULER=local:N) does; WorkerPool.shutdown stops every worker
-        self.process = ctx.Process(target=_worker_main, args=(child, spec, numba_threads),
+        self.process = ctx.Process(target=_worker_main, args=(child, spec),
                                    name="homewind-analysis", daemon=False)
         self.process.start()
         child.close()
@@ -186,14 +183,16 @@ class WorkerPool:
     """Up to ``size`` worker processes; :meth:`call` runs one task on one of them.
 
     ``max_rss_bytes``: a worker above this resident memory after a call is replaced (0 = never).
-    Each worker's numba kernels use ``cores // size`` threads, so a full pool does not oversubscribe.
+    Each call's numba kernels use the cores divided by the calls running when it starts: every core
+    for a call alone, a share when the pool is busy.
     """
 
     def __init__(self, size: int, spec: LibrarySpec, max_rss_bytes: int = 0):
         self.size = size
         self.spec = spec
         self.max_rss_bytes = max_rss_bytes
-        self.numba_threads = max(1, (os.cpu_count() or 1) // size)
+        self.cores = os.cpu_count() or 1
+        self._busy = 0  # calls between acquire and reply
         self._ctx = _context()
         self._lock = threading.Lock()
         self._idle: list[_Worker] = []
@@ -207,7 +206,7 @@ class WorkerPool:
 
     # -- the pool ---------------------------------------------------------------------
     def _start_worker(self) -> _Worker:
-        worker = _Worker(self._ctx, self.spec, self.numba_threads)
+        worker = _Worker(self._ctx, self.spec)
         with self._lock:
             self._every.add(worker)
         return worker
@@ -342,10 +341,24 @@ class WorkerPool:
 
     async def _call(self, fn: Callable, args: tuple, deadline: float, max_element_steps: int | None,
                     key: str | None, gone: Callable[[], Awaitable[bool]] | None):
-        loop = asyncio.get_running_loop()
         worker = await self._acquire(deadline, key)
         seconds = max(deadline - time.monotonic(), 0.0)
-        exchange = self._io.submit(worker.exchange, (fn, args, seconds, max_element_steps))
+        with self._lock:
+            self._busy += 1
+            # the cores shared among the calls running now: alone, a call's kernel uses every core;
+            # with others it takes its share (one joining later oversubscribes only until one ends)
+            threads = max(1, self.cores // self._busy)
+        try:
+            return await self._exchange(worker, fn, args, deadline, seconds, max_element_steps, threads, key, gone)
+        finally:
+            with self._lock:
+                self._busy -= 1
+
+    async def _exchange(self, worker: _Worker, fn: Callable, args: tuple, deadline: float, seconds: float,
+                        max_element_steps: int | None, threads: int, key: str | None,
+                        gone: Callable[[], Awaitable[bool]] | None):
+        loop = asyncio.get_running_loop()
+        exchange = self._io.submit(worker.exchange, (fn, args, seconds, max_element_steps, threads))
         reply = asyncio.wrap_future(exchange)
         try:
             while True:
