@@ -127,3 +127,9 @@ def number(x: object) -> str:
     if v.is_integer() and abs(v) < 1e15:
         return str(int(v))
     return f"{v:.10g}"
+
+
+class ClusterUnavailable(HomewindError):
+    """The Dask scheduler given cannot be reached (the API answers 503, the CLI exits 2)."""
+
+    code = "cluster_unavailable"

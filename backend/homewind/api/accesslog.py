@@ -17,7 +17,7 @@ import time
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from homewind.api.errors import PATH_ECHO_CHARS, echo
+from homewind.api.echo import PATH_ECHO_CHARS, echo
 
 log = logging.getLogger("homewind.access")
 LEVELS = ("critical", "error", "warning", "info", "debug")

@@ -31,7 +31,7 @@ from homewind import __version__
 from homewind.api import errors, openapi
 from homewind.api.accesslog import AccessLog
 from homewind.api.cache import ResultCache
-from homewind.api.errors import PATH_ECHO_CHARS, echo
+from homewind.api.echo import PATH_ECHO_CHARS, echo
 from homewind.api.guards import BodyLimit, TokenGuard
 from homewind.api.routers import analyses, exports, flights, health, replay, report, samples
 from homewind.api.runner import AnalysisRunner

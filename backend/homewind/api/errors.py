@@ -32,33 +32,21 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from homewind.errors import HomewindError, LimitExceeded, NotFound, ParseError, RequestError
-from homewind.service.fleet import ClusterUnavailable
+from homewind.api.echo import MAX_MESSAGE_CHARS, PATH_ECHO_CHARS, echo
+from homewind.errors import (
+    ClusterUnavailable,
+    HomewindError,
+    LimitExceeded,
+    NotFound,
+    ParseError,
+    RequestError,
+)
 
 log = logging.getLogger("homewind.api")
 
 # Form/JSON fields whose content is parsed as a request (not a file): a ParseError naming one
 # of these is the client's request being malformed, i.e. 422 rather than 400.
 REQUEST_FIELDS = frozenset({"request", "mapping", "anemometer_order"})
-# A client's text echoed in a message (a flight id, a path, a name from a bundle) is cut to this many
-# characters: ids are 12 hex digits, and a 10 MB id must not come back as a 10 MB error body.
-ECHO_CHARS = 64
-# The longest message a response carries (a backstop for any other echo; ours are a few hundred).
-MAX_MESSAGE_CHARS = 2000
-
-
-PATH_ECHO_CHARS = 200  # a URL path echoed in a 404 / 405 message
-
-
-def echo(text: object, limit: int = ECHO_CHARS, quote: bool = True) -> str:
-    """A client's text for a message (``repr`` unless ``quote`` is False), cut to ``limit`` characters
-    with "…" and its length when longer."""
-    text = str(text)
-    shown = text if len(text) <= limit else text[:limit]
-    shown = repr(shown) if quote else shown
-    return shown if len(text) <= limit else f"{shown}… ({len(text)} characters)"
-
-
 def _capped(message: str) -> str:
     return message if len(message) <= MAX_MESSAGE_CHARS else message[:MAX_MESSAGE_CHARS] + "…"
 

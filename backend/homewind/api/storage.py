@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from homewind.api import datalock
-from homewind.api.errors import echo
+from homewind.api.echo import echo
 from homewind.errors import NotFound
 from homewind.flight import FLOAT_FIELDS, OPTIONAL_FLOAT_FIELDS, AirflowMeta, Flight
 from homewind.service.bundle import PARSER_VERSION  # one definition: bundles made by the CLI carry it too

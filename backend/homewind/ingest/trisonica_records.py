@@ -7,6 +7,7 @@ H [%], D, MD, TD [deg].
 
 from __future__ import annotations
 
+import math
 import re
 from datetime import UTC, datetime, tzinfo
 
@@ -89,8 +90,8 @@ class Collector:
         self.note(line, f"field {tag!r}: invalid value {raw[:20]!r}")
 
     def add(self, line: int, t: float, fields: dict[str, float]) -> None:
-        u, v, w = (fields.get(k, np.nan) for k in ("U", "V", "W"))
-        ok = bool(np.isfinite(u) and np.isfinite(v))
+        u, v, w = (fields.get(k, NAN) for k in ("U", "V", "W"))
+        ok = math.isfinite(u) and math.isfinite(v)
         if not ok and not any(k in fields for k in ("U", "V")):
             self.note(line, "no U/V values in this record")
         self.t.append(t)
@@ -99,16 +100,21 @@ class Collector:
         self.lines.append(line)
 
 
+# plain floats, not numpy scalars: this runs per value of every record (~25 000 in a 15-minute log)
+NAN = math.nan
+_ANY = (-math.inf, math.inf)
+
+
 def check_value(tag: str, raw: str) -> float:
     """``raw`` as a float in the tag's unit (m/s, °C, hPa, %, deg) if it is a plausible
     reading for ``tag`` (:data:`FIELD_RANGES`), else NaN (a −99.x sentinel or junk)."""
     if not NUM_FULL.match(raw):
-        return np.nan
+        return NAN
     x = float(raw)
-    if not np.isfinite(x) or SENTINEL_LO <= x <= SENTINEL_HI:
-        return np.nan
-    lo, hi = FIELD_RANGES.get(tag, (-np.inf, np.inf))
-    return x if lo <= x <= hi else np.nan
+    if not math.isfinite(x) or SENTINEL_LO <= x <= SENTINEL_HI:
+        return NAN
+    lo, hi = FIELD_RANGES.get(tag, _ANY)
+    return x if lo <= x <= hi else NAN
 
 
 def tokens(text: str) -> list[str]:
@@ -137,7 +143,7 @@ def parse_record(
             if TAG.match(tag) and i + 1 < len(toks) and not TAG.match(toks[i + 1]):
                 tag = tag.upper()
                 value = check_value(tag, toks[i + 1])
-                if np.isnan(value) and tag in KNOWNTAGS:
+                if math.isnan(value) and tag in KNOWNTAGS:
                     col.bad_field(line, tag, toks[i + 1])
                 fields.setdefault(tag, value)
                 col.tags_read.add(tag)
@@ -159,7 +165,7 @@ def parse_record(
         return None
     for tag, raw in zip(order, toks, strict=True):
         value = check_value(tag, raw)
-        if np.isnan(value):
+        if math.isnan(value):
             col.bad_field(line, tag, raw)
         fields[tag] = value
     return fields

@@ -28,7 +28,7 @@ from homewind.core.evaluate import (
     pool,
     screen_flight,
 )
-from homewind.errors import HomewindError, RequestError
+from homewind.errors import ClusterUnavailable, HomewindError, RequestError
 from homewind.flight import Flight
 
 CONNECT_TIMEOUT_S = 10.0  # [s] to reach a running scheduler: a LAN cluster answers in well under a second
@@ -98,12 +98,6 @@ def _evaluate_task(spec: FlightSpec, s: Settings, model):
         return "ok", evaluate_flight(spec.name, _load(spec), s, model, method_summary)
     except HomewindError as exc:
         return "error", (exc.code, str(exc), getattr(exc, "field", None))
-
-
-class ClusterUnavailable(HomewindError):
-    """The Dask scheduler given cannot be reached (the API answers 503, the CLI exits 1)."""
-
-    code = "cluster_unavailable"
 
 
 class _Remote(HomewindError):

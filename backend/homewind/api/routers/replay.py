@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Body, Depends, Request
 
-from homewind.api.errors import echo
+from homewind.api.echo import echo
 from homewind.api.jsonable import RenderedJSON, dumps
 from homewind.api.models import ReplayReport
 from homewind.api.openapi import bearer
