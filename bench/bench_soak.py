@@ -31,7 +31,8 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from bench_api import start_server  # noqa: E402
 
-from tests.api.soak import soak, tree_rss_bytes, verify  # noqa: E402
+from tests.api.procs import tree_rss_bytes  # noqa: E402
+from tests.api.soak import soak, verify  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

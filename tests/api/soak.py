@@ -12,7 +12,6 @@ every stored flight back.
 
 from __future__ import annotations
 
-import os
 import random
 import threading
 import time
@@ -192,25 +191,3 @@ def verify(url: str, tally: Tally) -> list[str]:
             if got.status_code != 200:
                 problems.append(f"flight {fid}: series answers {got.status_code}")
     return problems
-
-
-def tree_rss_bytes(pid: int) -> int:
-    """Resident memory [bytes] of ``pid`` and every process below it (the server, its workers)."""
-    parents: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    parents.setdefault(int(f.read().split(") ")[1].split()[1]), []).append(int(entry))
-            except (OSError, IndexError, ValueError):
-                continue
-    total, todo, page = 0, [pid], os.sysconf("SC_PAGE_SIZE")
-    while todo:
-        p = todo.pop()
-        todo.extend(parents.get(p, []))
-        try:
-            with open(f"/proc/{p}/statm") as f:
-                total += int(f.read().split()[1]) * page
-        except (OSError, IndexError):
-            continue
-    return total

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import httpx
 
-from tests.api.soak import soak, tree_rss_bytes, verify
+from tests.api.procs import tree_rss_bytes
+from tests.api.soak import soak, verify
 
 CLIENTS = 8
 DURATION_S = 60.0

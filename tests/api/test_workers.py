@@ -20,6 +20,7 @@ import pytest
 
 from homewind.api.workers import GRACE_S, LibrarySpec, PastDeadline, WorkerDied, WorkerPool
 from homewind.errors import ParseError
+from tests.api.procs import cpu_s, descendants
 
 # [s] of CPU the server's processes may use over IDLE_WINDOW_S once idle (event loop, health): a
 # busy core would use the whole window
@@ -131,39 +132,6 @@ def test_a_worker_killed_while_idle_is_replaced_before_the_next_call(tmp_path):
 
 
 # -- through a real server ---------------------------------------------------------------------------
-def descendants(pid: int) -> list[int]:
-    """Every process below ``pid`` (the forkserver, the workers)."""
-    parents: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    ppid = int(f.read().split(") ")[1].split()[1])
-            except (FileNotFoundError, IndexError, ValueError):
-                continue
-            parents.setdefault(ppid, []).append(int(entry))
-    out, todo = [], [pid]
-    while todo:
-        for child in parents.get(todo.pop(), []):
-            out.append(child)
-            todo.append(child)
-    return out
-
-
-def cpu_s(pids: list[int]) -> float:
-    """User + system CPU [s] used so far by ``pids`` (the ones still there)."""
-    ticks = os.sysconf("SC_CLK_TCK")
-    total = 0
-    for pid in pids:
-        try:
-            with open(f"/proc/{pid}/stat") as f:
-                fields = f.read().split(") ")[1].split()
-            total += int(fields[11]) + int(fields[12])
-        except (FileNotFoundError, IndexError):
-            continue
-    return total / ticks
-
-
 def idle_cpu(server_pid: int) -> float:
     """CPU [s] the server and its processes use over IDLE_WINDOW_S, SETTLE_S after now."""
     time.sleep(SETTLE_S)
