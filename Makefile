@@ -35,6 +35,7 @@ test: setup chromium lint
 bench: setup chromium
 	$(BIN)/python bench/bench_ingest.py
 	$(BIN)/python bench/bench_rescue.py
+	$(BIN)/python bench/bench_cli.py
 	$(BIN)/python bench/bench_loss_sweep.py
 	$(BIN)/python bench/bench_fleet.py
 	$(BIN)/python bench/bench_api.py

@@ -20,8 +20,11 @@ from homewind.api.storage import Library  # noqa: F401
 
 
 def _warm() -> None:
+    from homewind.core import kernel
     from homewind.service.rescue import run_rescue
     from homewind.synth.mission import simulate_mission
+
+    kernel.compiled()  # a server compiles: its workers must not interpret even their first small batch
 
     flight = simulate_mission("calm", 0).flight
     run_rescue(flight, {"preset": "physical", "draws": 1})

@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import threading
 from pathlib import Path
 
 from homewind.cli import progress
@@ -299,37 +297,13 @@ def _loss_sweep_value(args: argparse.Namespace):
     return _number(args.loss_sweep, "--loss-sweep", integer=True) if args.loss_sweep is not None else None
 
 
-def _warm_engine() -> None:
-    """Import the simulator and initialise numba's compiler context (run on a thread, see :func:`engine_ahead`)."""
-    from numba.core.registry import cpu_target
-
-    import homewind.core.kernel  # noqa: F401  (numba and the compiled kernels' module)
-
-    cpu_target.target_context  # noqa: B018  (numba's registries: most of its first-call cost)
-
-
-def engine_ahead() -> threading.Thread:
-    """Start loading the engine on a thread while the caller reads the logs; join it before simulating.
-
-    Reading a log is mostly pandas' C parser and numpy, which release the GIL, and loading numba is
-    partly the dynamic loader and disk: on two cores the two overlap, which is most of the difference
-    between a ``homewind rescue`` of ~1.2 s and one under 1 s.
-    """
-    thread = threading.Thread(target=_warm_engine, name="homewind-engine", daemon=True)
-    if not os.environ.get("HOMEWIND_NO_WARM"):
-        thread.start()
-    return thread
-
-
 def run_rescue_cmd(args: argparse.Namespace) -> int:
     """``homewind rescue`` (``--loss-sweep N``: every method from N loss moments)."""
+    from homewind.service.rescue import run_loss_sweep, run_rescue
+
     req = build_request(args)
     n = _loss_sweep_value(args)
-    engine = engine_ahead()
     flight, record = _load(args.log, args, args.anemometer)
-    if engine.is_alive():
-        engine.join()
-    from homewind.service.rescue import run_loss_sweep, run_rescue
     if n is not None:
         req["instants"] = n
         with progress.working(_what(req)):

@@ -1,4 +1,4 @@
-"""The return simulator's closed loop, compiled (numba): one definition for every method and preset.
+"""The return simulator's closed loop, compiled (numba) or interpreted: one definition for every method and preset.
 
 :func:`advance` moves every batch element (one draw of one method at one loss instant)
 through the return steps k0 ≤ k < k1, each element on its own: what it needs of its
@@ -28,9 +28,16 @@ numba's math library. Units: SI, angles as cos/sin pairs.
 from __future__ import annotations
 
 import math
+import threading
+import types
 
 import numpy as np
-from numba import njit, prange
+
+# libm's hypot, as numba compiles math.hypot: CPython's own math.hypot rounds differently in about
+# 0.6 % of cases, numpy's is the C library's, so the interpreted and the compiled kernel agree bit
+# for bit (tests/core/test_kernel_engines.py)
+hypot = np.hypot
+prange = range  # numba.prange in the compiled namespace (compiled())
 
 # method codes (retrace methods first: code <= RETRACE_MAX)
 REPLAY, WPM, TRETRACE, BEARING, TRIANGLE, LASSO, FLOW = 0, 1, 2, 3, 4, 5, 6
@@ -71,7 +78,6 @@ I_PHASE, I_ACTIVE, I_STOP, I_FINISHED, I_CLIPPED, I_EXEC, I_ENGAGED, I_REC, I_RO
 N_IS = 9
 
 
-@njit(cache=True, nogil=True)
 def _ground_speed(whn, whe, dn, de, uc, umax):
     """Ground speed [m/s] along the unit direction (dn, de) at air speed ``uc`` in the wind (whn, whe);
     at ``umax`` when ``uc`` makes less than G_MIN_MS; ≤ 0 when not even ``umax`` makes headway."""
@@ -85,7 +91,6 @@ def _ground_speed(whn, whe, dn, de, uc, umax):
     return g
 
 
-@njit(cache=True, nogil=True)
 def _toward_home(bn, be, dist, whn, whe, cruise, umax, airframe):
     """A wind-triangle command (air velocity, believed frame) straight at the believed home,
     its ground speed [m/s] and whether it makes headway.
@@ -114,7 +119,6 @@ def _toward_home(bn, be, dist, whn, whe, cruise, umax, airframe):
     return vdn - whn, vde - whe, cruise
 
 
-@njit(cache=True, nogil=True)
 def _element(b, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_job, el_draw, el_alpha, el_beta,
             el_route, el_wind, fs, ist, g_u, gust_n, sens_n, flow_n, route, wind_rec):
     """One element through the chunk (the step of the module docstring); 1 when it is still active after."""
@@ -264,12 +268,12 @@ def _element(b, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_
             cn = 0.0
             ce = 0.0
             if cruising:
-                dist = math.hypot(bn_, be_)
+                dist = hypot(bn_, be_)
                 if dist < rhome:
                     ist[b, I_STOP] = 1
                 pn = jf[j, JF_LCN] * rn + jf[j, JF_LIN]
                 pe = jf[j, JF_LCE] * re + jf[j, JF_LIE]
-                sp = min(max(math.hypot(pn, pe), 0.5), umax)
+                sp = min(max(hypot(pn, pe), 0.5), umax)
                 sp = min(sp, dist / dt)
                 if ist[b, I_STOP] == 0 and dist > 0.0:
                     ratio = sp / dist
@@ -287,7 +291,7 @@ def _element(b, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_
                     # optical flow measured the motion of step k − 1, through the (biased) compass
                     mn = vpn * cps - vpe * msps
                     me = vpn * msps + vpe * cps
-                    sig = cf[c, C_SFLOW] + cf[c, C_SFLOWF] * math.hypot(vpn, vpe)
+                    sig = cf[c, C_SFLOW] + cf[c, C_SFLOWF] * hypot(vpn, vpe)
                     mn += sig * flow_n[i, d, 0]
                     me += sig * flow_n[i, d, 1]
                     fs[b, S_BN] = fs[b, S_BN] + mn * dt
@@ -319,7 +323,7 @@ def _element(b, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_
                 ist[b, I_ENGAGED] = 1 if fs[b, S_UP] <= cf[c, C_FLOWH] + FLOW_ENGAGE_TOL_M else 0
             bn_ = fs[b, S_BN]
             be_ = fs[b, S_BE]
-            dist = math.hypot(bn_, be_)
+            dist = hypot(bn_, be_)
             if not cruising and m == FLOW and ist[b, I_ENGAGED] == 1:
                 # the vision sensor holds the position over the believed home while it lands
                 cn, ce, gs = _toward_home(bn_, be_, dist, wen, wee, cruise, umax, airframe)
@@ -348,7 +352,7 @@ def _element(b, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_
         ue *= scale
         # |u| > u_max, decided on the exact hypotenuse, which is only needed near or above the limit
         if un * un + ue * ue > CLIP_CHECK * umax * umax:
-            sp = math.hypot(un, ue)
+            sp = hypot(un, ue)
             if sp > umax:
                 ist[b, I_CLIPPED] = 1
                 f = umax / max(sp, 1e-300)
@@ -419,7 +423,6 @@ def _element(b, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_
     return 1 if ist[b, I_ACTIVE] == 1 else 0
 
 
-@njit(cache=True, nogil=True)
 def advance(k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_job, el_draw, el_alpha, el_beta,
             el_route, el_wind, fs, ist, g_u, gust_n, sens_n, flow_n, route, wind_rec):
     """Run every active element from its next step up to step k1 − 1 (the chunk starting at k0).
@@ -436,7 +439,6 @@ def advance(k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_job,
     return n_active
 
 
-@njit(cache=True, nogil=True, parallel=True)
 def advance_parallel(order, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base, ji, jf, el_job, el_draw, el_alpha,
                      el_beta, el_route, el_wind, fs, ist, g_u, gust_n, sens_n, flow_n, route, wind_rec):
     """:func:`advance` with the elements spread over the cores (each element is independent: the same numbers).
@@ -456,3 +458,38 @@ def advance_parallel(order, k0, k1, cf, ci, cd, fwd_v, fwd_a, fwd_up, wind_base,
 def empty_route(n: int, length: int) -> np.ndarray:
     """A route buffer for ``n`` elements of up to ``length`` recorded steps (plus the start)."""
     return np.zeros((max(n, 1), length + 1, 4))
+
+
+# -- the compiled kernel -------------------------------------------------------------------------------
+# The functions above are plain Python: that is the kernel interpreted, what a small batch runs on
+# in a process that has not loaded numba (a `homewind rescue --draws 1`: importing numba and loading
+# the cached machine code costs ~0.7 s, interpreting the batch ~0.1 s). compiled() gives the same
+# functions compiled by numba (cached on disk next to this file), cloned into a namespace of their
+# own so that the plain ones stay plain.
+_JITTED = (("_ground_speed", {}), ("_toward_home", {}), ("_element", {}), ("advance", {}),
+           ("advance_parallel", {"parallel": True}))
+_compiled: types.SimpleNamespace | None = None
+_compile_lock = threading.Lock()
+
+
+def compiled() -> types.SimpleNamespace:
+    """``advance`` and ``advance_parallel`` compiled by numba (``cache=True, nogil=True``), once per process."""
+    global _compiled
+    with _compile_lock:
+        if _compiled is None:
+            import numba
+
+            ns = dict(globals())
+            ns["prange"] = numba.prange
+            for name, options in _JITTED:
+                fn = globals()[name]
+                clone = types.FunctionType(fn.__code__, ns, fn.__name__, fn.__defaults__, fn.__closure__)
+                clone.__qualname__, clone.__module__, clone.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
+                ns[name] = numba.njit(cache=True, nogil=True, **options)(clone)
+            _compiled = types.SimpleNamespace(advance=ns["advance"], advance_parallel=ns["advance_parallel"])
+        return _compiled
+
+
+def is_compiled() -> bool:
+    """True once :func:`compiled` has run in this process (numba is loaded: compiling costs nothing more)."""
+    return _compiled is not None

@@ -42,6 +42,13 @@ _parallel_lock = threading.Lock()
 # float state held per element (~25 numbers) and route/wind buffers: callers keep batches
 # under this many elements (the loss sweep and the α/β sweep split larger requests)
 MAX_ELEMENTS = 200_000
+# [element-steps, the work() bound] the most a batch may be to run on the interpreted kernel in a
+# process without numba loaded: ~8 µs per element-step interpreted, so at most ~0.4 s, against ~0.7 s
+# to import numba and load the compiled kernel (`homewind rescue --preset paper --draws 1` of the
+# 15-minute survey: 20 000, 0.13 s interpreted)
+INTERPRET_MAX_ELEMENT_STEPS = 50_000
+_interpreted = 0  # element-steps this process has interpreted so far
+_interpreted_lock = threading.Lock()
 
 
 @dataclass
@@ -155,13 +162,31 @@ def work(jobs: Sequence[Job], draws: int) -> int:
                    for job in jobs))
 
 
+def engine_for(element_steps: int, engine: str = "auto"):
+    """The kernel to fly a batch of ``element_steps`` on: the compiled one (``kernel.compiled()``) or
+    the interpreted one (the module ``kernel`` itself). ``auto``: interpreted only while this process
+    has not loaded numba and its interpreted batches stay within INTERPRET_MAX_ELEMENT_STEPS in all (a
+    process of many small batches compiles once instead); the numbers are the same either way."""
+    global _interpreted
+    if engine not in ("auto", "compiled", "interpreted"):
+        raise ValueError(f"engine must be auto, compiled or interpreted, got {engine!r}")
+    if engine == "auto" and not K.is_compiled():
+        with _interpreted_lock:
+            small = _interpreted + element_steps <= INTERPRET_MAX_ELEMENT_STEPS
+            if small:
+                _interpreted += element_steps
+        engine = "interpreted" if small else "compiled"
+    return K if engine == "interpreted" else K.compiled()
+
+
 def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | None = None,
-                  charged: bool = False) -> list[SimOutput]:
+                  charged: bool = False, engine: str = "auto") -> list[SimOutput]:
     """Fly every job on the same ``draws`` draws of ``seed``; one :class:`SimOutput` per job, in order.
 
     All contexts must share the return step Δt. ``noise`` reuses the random numbers of an
     earlier call with the same seed and draws. The work (:func:`work`) is charged to the budget
     first, before any array is allocated, unless the caller did it for a larger whole (``charged``).
+    ``engine``: see :func:`engine_for`.
     """
     if not jobs:
         return []
@@ -270,12 +295,13 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
 
     n_chunk = 0
     active = n_el
-    parallel = n_el >= PARALLEL_MIN_ELEMENTS and _parallel_lock.acquire(blocking=False)
+    kernel = engine_for(work(jobs, draws), engine)
+    parallel = kernel is not K and n_el >= PARALLEL_MIN_ELEMENTS and _parallel_lock.acquire(blocking=False)
     if parallel:  # draw by draw, every job in turn: each core's block holds the same mix of jobs
         order = np.lexsort((el_job, el_draw)).astype(np.int64)
-        advance = lambda *a: K.advance_parallel(order, *a)  # noqa: E731
+        advance = lambda *a: kernel.advance_parallel(order, *a)  # noqa: E731
     else:
-        advance = K.advance
+        advance = kernel.advance
     try:
         while active and n_chunk * CHUNK < horizon:
             budget.check()  # a run past its deadline stops here, within a chunk of steps

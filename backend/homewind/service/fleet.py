@@ -72,8 +72,12 @@ def _load(spec: FlightSpec | StoredFlightSpec) -> Flight:
     """The flight of ``spec``, loaded once per worker process."""
     import numba
 
-    # one core per worker process: the cluster spreads the flights, the kernel must not spread too
+    from homewind.core import kernel
+
+    # one core per worker process: the cluster spreads the flights, the kernel must not spread too;
+    # compiled from the start (a worker flies many batches)
     numba.set_num_threads(1)
+    kernel.compiled()
     if isinstance(spec, StoredFlightSpec):
         return _library(spec.data_dir, spec.db_path).load_flight(spec.flight_id)
     from homewind.service.flights import load_flight_files, parse_mapping_arg
