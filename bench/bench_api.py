@@ -17,9 +17,10 @@ one ``httpx.Client`` each):
   once, then from memory).
 
 Then the dashboard's default request (``physical``, 50 draws, every method, a new seed each time)
-with 1 and 8 clients, on a server with ``HOMEWIND_ANALYSIS_ISOLATION=thread`` (the baseline: the
-analyses on threads of the server, as before the worker processes) and on one with ``process``
-(the default), one after the other on the same machine: p50/p95 and the throughput ratio.
+with 1 and 8 clients, one server after the other on the same machine: the code of
+``--baseline-rev`` (default eded819, turn 1: what issue 13 measured as "today", run from a temporary
+git worktree on this venv), this code with ``HOMEWIND_ANALYSIS_ISOLATION=thread`` (the analyses on
+threads of the server) and with ``process`` (the default): p50/p95 and the throughput ratios.
 
 It also prints the bytes on the wire of one rescue response (default request, 100 draws)
 with and without gzip.
@@ -56,13 +57,16 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_server(data_dir: Path, env: dict | None = None) -> tuple[subprocess.Popen, str]:
+def start_server(data_dir: Path, env: dict | None = None, source: Path | None = None) -> tuple[subprocess.Popen, str]:
+    """``homewind serve`` on a free port; ``source``: a checkout whose ``backend/`` is imported instead."""
     port = free_port()
-    exe = Path(sys.executable).parent / "homewind"
+    env = dict(env or {})
+    if source is not None:
+        env["PYTHONPATH"] = str(source / "backend")
     proc = subprocess.Popen(
-        [str(exe), "serve", "--host", "127.0.0.1", "--port", str(port), "--data-dir", str(data_dir),
-         "--log-level", "warning"],
-        cwd=REPO, env={**os.environ, **(env or {})},
+        [sys.executable, "-m", "homewind", "serve", "--host", "127.0.0.1", "--port", str(port),
+         "--data-dir", str(data_dir), "--log-level", "warning"],
+        cwd=source or REPO, env={**os.environ, **env},
     )  # fmt: skip
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 180
@@ -108,12 +112,34 @@ def measure(url: str, clients: int, requests: int, call) -> dict:
 DASHBOARD = {"preset": "physical", "draws": 50}
 
 
-def isolation_compare(requests: int) -> list[dict]:
-    """The dashboard's default rescue, 1 and 8 clients, on a thread- and on a process-isolated server."""
+def checkout(rev: str) -> Path:
+    """A detached worktree of ``rev`` in a temp dir (removed by :func:`drop_checkout`)."""
+    where = Path(tempfile.mkdtemp(prefix="homewind-baseline-")) / "tree"
+    subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-q", str(where), rev], check=True)
+    return where
+
+
+def drop_checkout(where: Path) -> None:
+    subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(where)], check=False)
+    shutil.rmtree(where.parent, ignore_errors=True)
+
+
+def isolation_compare(requests: int, baseline_rev: str | None) -> list[dict]:
+    """The dashboard's default rescue, 1 and 8 clients: on the code of ``baseline_rev`` (the issue's
+    "today"), then on this code with the analyses on threads and on worker processes."""
     rows = []
-    for isolation in ("thread", "process"):
+    runs = [("thread", None), ("process", None)]
+    if baseline_rev:
+        runs.insert(0, (f"rev {baseline_rev}", baseline_rev))
+    for isolation, rev in runs:
         data = Path(tempfile.mkdtemp(prefix="homewind-bench-"))
-        proc, url = start_server(data, {"HOMEWIND_ANALYSIS_ISOLATION": isolation})
+        source = checkout(rev) if rev else None
+        try:
+            proc, url = start_server(data, {"HOMEWIND_ANALYSIS_ISOLATION": isolation}, source=source)
+        except BaseException:
+            if source is not None:
+                drop_checkout(source)
+            raise
         try:
             fid = next(f["id"] for f in httpx.get(url + "/api/flights").json()["flights"] if f["name"] == "survey")
             for warm in range(4):  # both workers warm (imports, the flight cache)
@@ -127,6 +153,8 @@ def isolation_compare(requests: int) -> list[dict]:
             proc.terminate()
             proc.wait(30)
             shutil.rmtree(data, ignore_errors=True)
+            if source is not None:
+                drop_checkout(source)
     print("dashboard default rescue (physical, 50 draws, every method), survey sample:")
     print(f"{'isolation':10} {'clients':>7} {'n':>5} {'p50 ms':>9} {'p95 ms':>9} {'req/s':>8}")
     for r in rows:
@@ -134,8 +162,10 @@ def isolation_compare(requests: int) -> list[dict]:
               f"{r['throughput_rps']:8.2f}")  # fmt: skip
     by = {(r["isolation"], r["clients"]): r for r in rows}
     for clients in (1, 8):
-        ratio = by[("process", clients)]["throughput_rps"] / by[("thread", clients)]["throughput_rps"]
-        print(f"  {clients} client(s): process / thread throughput {ratio:.2f}x")
+        for base in ("thread", f"rev {baseline_rev}" if baseline_rev else None):
+            if base is not None:
+                ratio = by[("process", clients)]["throughput_rps"] / by[(base, clients)]["throughput_rps"]
+                print(f"  {clients} client(s): process / {base} throughput {ratio:.2f}x")
     return rows
 
 
@@ -145,8 +175,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--series-requests", type=int, default=64)
     ap.add_argument("--json", type=Path, default=REPO / "artefacts" / "bench_api.json")
     ap.add_argument("--dashboard-requests", type=int, default=32, help="per (isolation, clients) run")
+    ap.add_argument("--baseline-rev", default="eded819",
+                    help="the code issue 13 measured as today (turn 1); '' to skip it")
     args = ap.parse_args(argv)
-    isolation = isolation_compare(args.dashboard_requests)
+    isolation = isolation_compare(args.dashboard_requests, args.baseline_rev or None)
 
     data = Path(tempfile.mkdtemp(prefix="homewind-bench-"))
     proc, url = start_server(data)
