@@ -31,7 +31,7 @@ from homewind.api import errors, openapi
 from homewind.api.accesslog import AccessLog
 from homewind.api.cache import ResultCache
 from homewind.api.guards import BodyLimit, TokenGuard
-from homewind.api.routers import analyses, exports, flights, health, replay, report, samples
+from homewind.api.routers import analyses, config, exports, flights, health, replay, report, samples
 from homewind.api.runner import AnalysisRunner
 from homewind.api.security import SecurityHeaders
 from homewind.api.settings import Settings
@@ -123,7 +123,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.homewind = state
     errors.install(app)
-    for module in (health, samples, flights, analyses, exports, report, replay):
+    for module in (health, config, samples, flights, analyses, exports, report, replay):
         app.include_router(module.router)
     openapi.install(app, library)
     _mount_frontend(app, Path(settings.frontend_dir))
@@ -139,6 +139,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             allow_headers=["Authorization", "Content-Type"],
         )
     app.add_middleware(GZipMiddleware, minimum_size=GZIP_MIN_BYTES, compresslevel=GZIP_LEVEL)
-    app.add_middleware(SecurityHeaders)  # outside the guards: a 401 or a 413 carries the headers too
+    app.add_middleware(SecurityHeaders, tile_origin=settings.tile_origin)  # outside the guards: a 401 or a 413 carries the headers too
     app.add_middleware(AccessLog)
     return app

@@ -27,6 +27,7 @@ DOCS_PREFIX = "/vendor/docs"
 
 TAGS = [
     {"name": "health", "description": "Liveness, versions, limits, whether writes need the token."},
+    {"name": "config", "description": "What the dashboard needs to know of the server's settings (the base map)."},
     {"name": "samples", "description": "The bundled synthetic flights (loaded into an empty library on first start)."},
     {"name": "flights", "description": "The flight library: upload a DJI log (+ TriSonica log), list, get, delete, "
                                        "and the downsampled time series. Units SI, frame north/east from takeoff."},

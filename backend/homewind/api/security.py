@@ -6,8 +6,9 @@ really loads and nothing else:
 
 * the dashboard (every path but the two below): scripts, styles, data and images from its own
   origin only; ``style-src 'unsafe-inline'`` because Plotly sets inline styles on what it draws;
-  ``img-src data: blob:`` for Plotly's exported images. A base-map tile server (issue 12) is to be
-  added to ``img-src`` when the user sets one; unset, nothing leaves the machine;
+  ``img-src data: blob:`` for Plotly's exported images. With a base map (``HOMEWIND_TILE_URL``)
+  the tile server's origin, and only it, is added to ``img-src`` and ``connect-src`` (MapLibre
+  fetches raster tiles, then decodes them as images); unset, nothing leaves the machine;
 * ``/docs``: Swagger UI starts from one inline script that fastapi-offline writes;
 * the HTML report (``/api/flights/{id}/report``): a self-contained file with plotly.js inlined, so
   inline scripts and styles, and ``default-src 'none'``: it can load nothing and send nothing.
@@ -35,26 +36,38 @@ REPORT_CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe
 _REPORT_PATH = re.compile(r"^/api/flights/[^/]+/report$")
 
 
-def policy_for(path: str) -> str:
-    """The Content-Security-Policy of the response to ``path``."""
+def dashboard_csp(tile_origin: str | None = None) -> str:
+    """The dashboard's policy; with a base map, ``tile_origin`` may serve images and be fetched."""
+    if not tile_origin:
+        return DASHBOARD_CSP
+    if not re.fullmatch(r"https?://[A-Za-z0-9.\-\[\]:]+", tile_origin):  # a header must not be injectable
+        raise ValueError(f"not an origin: {tile_origin!r}")
+    return (DASHBOARD_CSP.replace("img-src 'self' data: blob:", f"img-src 'self' data: blob: {tile_origin}")
+            .replace("connect-src 'self'", f"connect-src 'self' {tile_origin}"))
+
+
+def policy_for(path: str, tile_origin: str | None = None) -> str:
+    """The Content-Security-Policy of the response to ``path`` (``tile_origin``: the base map's, if any)."""
     if path == "/docs" or path.startswith("/docs/"):
         return DOCS_CSP
     if _REPORT_PATH.match(path):
         return REPORT_CSP
-    return DASHBOARD_CSP
+    return dashboard_csp(tile_origin)
 
 
 class SecurityHeaders:
     """ASGI middleware adding the headers above to every HTTP response (set ones are kept)."""
 
-    def __init__(self, app):
+    def __init__(self, app, tile_origin: str | None = None):
         self.app = app
+        self.tile_origin = tile_origin
+        dashboard_csp(tile_origin)  # refuse a bad origin at start-up, not per request
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        extra = (*_COMMON, (b"content-security-policy", policy_for(scope.get("path", "")).encode()))
+        extra = (*_COMMON, (b"content-security-policy", policy_for(scope.get("path", ""), self.tile_origin).encode()))
 
         async def send_with_headers(message):
             if message["type"] == "http.response.start":

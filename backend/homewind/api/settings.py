@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 from typing import Literal
+from urllib.parse import urlsplit
 
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -40,6 +41,11 @@ class Settings(BaseSettings):
     every POST/DELETE needs ``Authorization: Bearer <token>``. ``cors_origins``: a JSON list
     in the environment (``HOMEWIND_CORS_ORIGINS='["http://localhost:5173"]'``); empty = no CORS
     (the dashboard is served from the same origin and needs none).
+    ``tile_url``: an XYZ raster tile template (``https://tiles.example.org/{z}/{x}/{y}.png``) that
+    puts a base map under the dashboard's 2D route; empty (the default) = no map, and the
+    dashboard makes no request off this server. Only the template's origin is added to the
+    dashboard's Content-Security-Policy (images and connections), and only when it is set.
+    ``tile_attribution``: the credit line the tile provider asks for, shown on the map.
     """
 
     model_config = SettingsConfigDict(env_prefix="HOMEWIND_", extra="ignore")
@@ -59,6 +65,30 @@ class Settings(BaseSettings):
     samples_dir: Path = _DATA / "samples"
     frontend_dir: Path = _DATA / "frontend"
     log_level: Literal["critical", "error", "warning", "info", "debug"] = "info"
+    tile_url: str = ""
+    tile_attribution: str = Field("", max_length=500)
+
+    @field_validator("tile_url", mode="after")
+    @classmethod
+    def _check_tile_url(cls, value: str) -> str:
+        value = value.strip()
+        if not value:
+            return ""
+        parts = urlsplit(value)
+        if parts.scheme not in ("http", "https") or not parts.hostname:
+            raise ValueError(f"HOMEWIND_TILE_URL must be an http(s) URL, got {value[:80]!r}")
+        missing = [p for p in ("{z}", "{x}", "{y}") if p not in value]
+        if missing:
+            raise ValueError(f"HOMEWIND_TILE_URL must contain {{z}}, {{x}} and {{y}} (missing {', '.join(missing)})")
+        return value
+
+    @property
+    def tile_origin(self) -> str | None:
+        """``scheme://host[:port]`` of the tile server, or None when there is no base map."""
+        if not self.tile_url:
+            return None
+        parts = urlsplit(self.tile_url)
+        return f"{parts.scheme}://{parts.netloc}"
 
     @field_validator("log_level", mode="before")
     @classmethod

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from homewind.api import datalock
+from homewind.api.localtime import local_start, place_and_time
 from homewind.errors import NotFound
 from homewind.flight import FLOAT_FIELDS, OPTIONAL_FLOAT_FIELDS, AirflowMeta, Flight
 from homewind.service.bundle import PARSER_VERSION  # one definition: bundles made by the CLI carry it too
@@ -65,7 +66,14 @@ CREATE TABLE IF NOT EXISTS flights (
     summary TEXT NOT NULL
 );
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE INDEX IF NOT EXISTS flights_sha256_log ON flights (sha256_log);
 """
+
+# Load options that do not change what is read: labels, and the anemometer options of a flight
+# without an anemometer. Two uploads are the same flight when their inputs have the same sha256
+# and the options left after these are equal (see Library.find_duplicate).
+_LABEL_PARAMS = ("log_name", "anemometer_name", "sample")
+_ANEMOMETER_DEFAULTS = {"clock_offset_s": 0.0, "orientuv": "std"}
 
 
 def _fsync_dir(path: Path) -> None:
@@ -87,7 +95,25 @@ def _flight_meta(flight: Flight) -> dict:
         "aircraft": flight.aircraft,
         "attitude_columns": list(flight.attitude_columns),
         "record_version": flight.record_version,
+        **place_and_time(flight),  # home point and its time zone (api/localtime.py)
     }
+
+
+def reading_key(load_params: dict, has_anemometer: bool, location_stripped: bool) -> str:
+    """What makes two uploads of the same bytes the same flight: the options that change the reading.
+
+    Labels are left out, and so are the anemometer options of a flight without one; an anemometer
+    option at its default counts as absent (a sample loaded without options equals an upload of the
+    same file with the form's defaults). ``strip_location`` changes what is stored, so it counts.
+    """
+    opts = {k: v for k, v in load_params.items() if k not in _LABEL_PARAMS and v is not None}
+    for key, default in _ANEMOMETER_DEFAULTS.items():
+        if not has_anemometer or opts.get(key) == default:
+            opts.pop(key, None)
+    if not has_anemometer:
+        for key in [k for k in opts if k.startswith("anemometer_")]:
+            opts.pop(key)
+    return json.dumps({"options": opts, "location_stripped": bool(location_stripped)}, sort_keys=True)
 
 
 class Library:
@@ -123,7 +149,25 @@ class Library:
         self.db_path.parent.mkdir(parents=True, exist_ok=True)
         self._conn().executescript(_SCHEMA)
         self.sweep()
+        self._migrate_place_and_time()
         return self
+
+    def _migrate_place_and_time(self) -> None:
+        """Rows written before issue 12 have no ``home``/``timezone`` in their meta: add them once.
+
+        Their arrays are read back from the cache (lat/lon are there unless the location was
+        stripped); a row whose arrays cannot be read keeps its meta (``verify`` reports it).
+        """
+        with self._write_lock:
+            conn = self._conn()
+            old = [r for r in conn.execute("SELECT * FROM flights") if "home" not in json.loads(r["meta"])]
+            for r in old:
+                meta = json.loads(r["meta"])
+                try:
+                    meta.update(place_and_time(self._read_arrays(r)))
+                except Exception:  # noqa: BLE001 - a damaged cache is a finding for verify(), not a crash here
+                    meta.update({"home": None, "timezone": None})
+                conn.execute("UPDATE flights SET meta = ? WHERE id = ?", (json.dumps(meta), r["id"]))
 
     def close(self) -> None:
         """Close every connection opened by any thread."""
@@ -308,6 +352,11 @@ class Library:
         sha = {"log": r["sha256_log"]}
         if r["sha256_anemometer"]:
             sha["anemometer"] = r["sha256_anemometer"]
+        meta = json.loads(r["meta"])
+        summary = json.loads(r["summary"])
+        facts = summary.get("flight") or {}
+        start = meta.get("start_utc")
+        timezone = meta.get("timezone")
         return {
             "id": r["id"],
             "name": r["name"],
@@ -322,7 +371,33 @@ class Library:
             "parser_version": r["parser_version"],
             "location_stripped": bool(r["location_stripped"]),
             "sample": bool(r["sample"]),
+            # what the library lists (issue 12): when and where, the aircraft, how far
+            "start_utc": start,
+            "timezone": timezone,
+            "local_start": local_start(start, timezone),
+            "aircraft": meta.get("aircraft"),
+            "airflow_source": facts.get("airflow_source"),
+            "max_distance_m": (summary.get("forward") or {}).get("max_distance_m"),
+            "home": meta.get("home"),
         }
+
+    def find_duplicate(self, inputs: dict[str, bytes], load_params: dict, location_stripped: bool) -> dict | None:
+        """The row of a flight stored from the same inputs (same sha256) read the same way, or None.
+
+        "Read the same way" is :func:`reading_key`: a re-read of the same file with another column
+        mapping or convention is a different flight, a second upload with another name is not.
+        """
+        shas = {role: hashlib.sha256(data).hexdigest() for role, data in inputs.items()}
+        key = reading_key(load_params, "anemometer" in shas, location_stripped)
+        rows = self._conn().execute("SELECT * FROM flights WHERE sha256_log = ? ORDER BY created, rowid",
+                                    (shas["log"],))
+        for r in rows:
+            if r["sha256_anemometer"] != shas.get("anemometer"):
+                continue
+            stored = json.loads(r["load_params"])
+            if reading_key(stored, bool(r["sha256_anemometer"]), bool(r["location_stripped"])) == key:
+                return self._row_dict(r)
+        return None
 
     def count(self) -> int:
         """Number of flights."""

@@ -7,7 +7,7 @@ extra keys (contract changes are additive) and ``tests/api/test_contract.py`` ch
 each real response is described completely, key for key.
 """
 
-from homewind.api.models.meta import Health, Presets, SampleList
+from homewind.api.models.meta import Config, Health, Presets, SampleList
 from homewind.api.models.replay import ReplayBundle, ReplayReport
 from homewind.api.models.results import (
     EvaluateResult,
@@ -28,6 +28,7 @@ from homewind.api.models.summary import (
 __all__ = [
     "AnalyzeResponse",
     "AnalyzeSummary",
+    "Config",
     "EvaluateResult",
     "FlightList",
     "FlightRow",

@@ -26,6 +26,21 @@ class Health(Out):
     limits: Limits
 
 
+class BaseMap(Out):
+    """The opt-in base map under the 2D route (HOMEWIND_TILE_URL, HOMEWIND_TILE_ATTRIBUTION)."""
+
+    tile_url: str = Field(description="XYZ raster template with {z}, {x}, {y}")
+    attribution: str = Field(description="credit line shown on the map (may be empty)")
+    origin: str = Field(description="scheme://host[:port] of the tile server: the only other origin the "
+                                    "dashboard's policy allows")
+
+
+class Config(Out):
+    """Settings the dashboard reads at start. ``map`` null: no base map, no request leaves the machine."""
+
+    map: BaseMap | None = None
+
+
 class FieldInfo(Out):
     """One Scenario field: type ("float" | "choice"), unit, bounds or choices, a line of doc."""
 

@@ -144,6 +144,15 @@ class AnalyzeSummary(Out):
     checks: Checks
 
 
+class HomePoint(Out):
+    """The takeoff fix, origin of the local north/east frame, and the projection's scale there."""
+
+    lat: float = Field(description="[deg] WGS-84")
+    lon: float = Field(description="[deg] WGS-84")
+    m_per_deg_lat: float = Field(description="[m/deg] north = (lat − lat0) · m_per_deg_lat (equirectangular)")
+    m_per_deg_lon: float = Field(description="[m/deg] east = (lon − lon0) · m_per_deg_lon")
+
+
 class FlightRow(Out):
     """One library row. ``size_bytes`` [bytes] of the uploads, ``duration_s`` [s]."""
 
@@ -160,13 +169,25 @@ class FlightRow(Out):
     parser_version: str
     location_stripped: bool
     sample: bool
+    start_utc: str | None = Field(None, description="ISO 8601 UTC time of t = 0, when the log has it")
+    timezone: str | None = Field(None, description="IANA zone of the home point (offline lookup), null if unknown")
+    local_start: str | None = Field(None, description="start_utc in that zone, ISO 8601 with its offset; "
+                                                      "null = time unknown")
+    aircraft: str | None = Field(None, description="the aircraft model when the export names it")
+    airflow_source: AirflowSource | None = Field(None, description="where the airflow comes from; null = none")
+    max_distance_m: float | None = Field(None, description="[m] greatest GNSS (or dead-reckoned) distance from home")
+    home: HomePoint | None = Field(None, description="takeoff fix; null without GNSS or with strip_location")
 
 
 class FlightWithSummary(Out):
-    """A row and its analyze summary (as returned by the upload)."""
+    """A row and its analyze summary (as returned by the upload).
+
+    ``duplicate`` is true in the 200 answer of an upload the library already had (nothing stored).
+    """
 
     flight: FlightRow
     summary: AnalyzeSummary
+    duplicate: bool = Field(False, description="true: this upload was already in the library; no copy was added")
 
 
 class FlightList(Out):

@@ -76,7 +76,9 @@ def ingest(form: UploadForm) -> tuple[Flight, dict]:
     status_code=201,
     operation_id="upload_flight",
     response_model=FlightWithSummary,
-    responses=ERROR_RESPONSES,
+    responses={200: {"model": FlightWithSummary,
+                     "description": "already in the library: the stored flight, `duplicate: true`, nothing added"},
+               **ERROR_RESPONSES},
     openapi_extra=UPLOAD_BODY,
     dependencies=WRITE,
 )
@@ -84,10 +86,23 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
     """Upload a flight log (+ optional anemometer log); stored atomically. 201 ``{"flight", "summary"}``
     with ``Location: /api/flights/{id}``.
 
+    **Duplicates**: when the library already holds a flight made from the same files (same sha256 of
+    the log and of the anemometer log, or neither) read with the same options (mapping, anemometer
+    clock offset, axes, rate, field order, start, ``strip_location``; the name does not count),
+    nothing is stored: **200** with that flight, its summary and ``"duplicate": true``, and
+    ``Location`` pointing at it. A re-read of the same file with another mapping is a new flight.
+
     ``strip_location=true`` keeps only the local north/east GNSS track: lat/lon, the absolute
     start time and the original files are not stored (their sha256 are).
     """
     form = await read_upload(request, max_rows=state.settings.max_rows)
+    existing = await run_in_threadpool(state.library.find_duplicate, form.inputs(), form.load_params(),
+                                       form.strip_location)
+    if existing is not None:
+        # already in the library (same sha256, read the same way): the stored flight, not a copy
+        summary = await run_in_threadpool(state.library.get_summary, existing["id"])
+        return NumericJSONResponse({"flight": existing, "summary": summary, "duplicate": True}, status_code=200,
+                                   headers={"Location": f"/api/flights/{existing['id']}"})
     flight, summary = await state.runner.run(ingest, form, what="parsing the upload")
     row = await run_in_threadpool(
         state.library.add_flight,
