@@ -3,8 +3,9 @@
 // tells it to stop touching the page.
 
 import * as api from "./api.js";
-import { readHash } from "./state.js";
+import { hashFor, readHash } from "./state.js";
 import { h } from "./util.js";
+import { getSystem, setSystem } from "./units.js";
 import * as library from "./views/library.js";
 import * as flight from "./views/flight.js";
 import * as evaluate from "./views/evaluate.js";
@@ -17,7 +18,15 @@ function route() {
   performance.mark("homewind:route");   // the benchmark times views from here
   if (current) current.abort();
   current = new AbortController();
-  const state = readHash();
+  let state = readHash();
+  // the unit system is kept across views: a link inside the app has no units=, so carry it over
+  if (!state.params.has("units") && getSystem() !== "metric") {
+    state.params.set("units", getSystem());
+    history.replaceState(null, "", hashFor(state.view, state.id, state.params));
+    state = readHash();
+  }
+  setSystem(state.params.get("units"));
+  unitSwitch.value = getSystem();
   for (const a of document.querySelectorAll("[data-nav]")) {
     const active = a.dataset.nav === state.view || (state.view === "flight" && a.dataset.nav === "library");
     a.classList.toggle("active", active);
@@ -58,6 +67,17 @@ async function tokenBar() {
   });
   document.querySelector(".topbar").after(form);
 }
+
+// metric / imperial for everything shown (the API stays SI); the choice is in the URL
+const unitSwitch = h("select", { id: "units", "aria-label": "Units", title: "Units shown: metric (m, m/s) or imperial (ft, mph)" },
+  h("option", { value: "metric" }, "m, m/s"), h("option", { value: "imperial" }, "ft, mph"));
+unitSwitch.addEventListener("change", () => {
+  const { view, id, params } = readHash();
+  params.set("units", unitSwitch.value);
+  setSystem(unitSwitch.value);
+  location.hash = hashFor(view, id, params);   // the view redraws in the new units
+});
+document.querySelector(".topbar nav").append(h("label", { class: "units-switch" }, "Units ", unitSwitch));
 
 window.addEventListener("hashchange", route);
 if (!location.hash) history.replaceState(null, "", "#/library");

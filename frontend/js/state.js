@@ -23,9 +23,14 @@ export function hashFor(view, id = null, params = null) {
   return q ? `${path}?${q}` : path;
 }
 
+// keys owned by the page, not by a view: a view rewriting its query keeps them
+const PAGE_KEYS = ["units"];
+
 /** Replace the query of the current view without re-rendering (controls call this). */
 export function writeParams(params) {
-  const { view, id } = readHash();
+  const { view, id, params: current } = readHash();
+  params = new URLSearchParams(params);
+  for (const key of PAGE_KEYS) if (current.has(key) && !params.has(key)) params.set(key, current.get(key));
   const hash = hashFor(view, id, params);
   if (hash !== location.hash) history.replaceState(null, "", hash);
 }

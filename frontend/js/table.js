@@ -2,6 +2,7 @@
 // method over every moment of GNSS loss) and the pooled leaderboard (evaluate).
 
 import { h, num, pct, methodCell } from "./util.js";
+import { len, lenUnit, thresholdLabel } from "./units.js";
 
 // "Finished" is not "arrived": a retrace method always completes its plan wherever it really
 // is, so the within-5/10/20 m columns are the measure of getting home (the tooltip says so)
@@ -11,14 +12,15 @@ export const FINISHED_HELP = "Share of draws where the method ended on its own c
 const RECORDED_HELP = "Share of the return flown in the wind this log recorded after the loss; past the end of the log "
   + "the mean of its last 30 s is held (a longer return flies more of it in that held wind).";
 
-const COLUMNS = [
+// built per draw: the headers and the figures follow the unit switch (the API's figures are metres)
+const columns = () => [
   // short headers: with the recorded-wind column the table must still fit a 900 px panel
-  ["Median [m]", (r) => num(r.landing_error_m?.median, 1), "Median landing error over the draws (CEP50)"],
-  ["p95 [m]", (r) => num(r.landing_error_m?.p95, 1), "95th percentile of the landing error (R95)"],
+  [`Median [${lenUnit()}]`, (r) => num(len(r.landing_error_m?.median), 1), "Median landing error over the draws (CEP50)"],
+  [`p95 [${lenUnit()}]`, (r) => num(len(r.landing_error_m?.p95), 1), "95th percentile of the landing error (R95)"],
   ["e/D", (r) => num(r.e_over_d_median, 3), "Median landing error divided by the distance from home at GNSS loss"],
-  ["≤ 5 m", (r) => pct(r.success_rate?.["5m"]), "Share of draws landing within 5 m of home"],
-  ["≤ 10 m", (r) => pct(r.success_rate?.["10m"]), "Share of draws landing within 10 m of home"],
-  ["≤ 20 m", (r) => pct(r.success_rate?.["20m"]), "Share of draws landing within 20 m of home"],
+  [`≤ ${thresholdLabel(5)}`, (r) => pct(r.success_rate?.["5m"]), "Share of draws landing within 5 m (16 ft) of home"],
+  [`≤ ${thresholdLabel(10)}`, (r) => pct(r.success_rate?.["10m"]), "Share of draws landing within 10 m (33 ft) of home"],
+  [`≤ ${thresholdLabel(20)}`, (r) => pct(r.success_rate?.["20m"]), "Share of draws landing within 20 m (66 ft) of home"],
   ["Finished", (r) => pct(r.finished_rate), FINISHED_HELP],
   ["Return [s]", (r) => num(r.return_time_s_median, 0), "Median duration of the return flight"],
 ];
@@ -42,29 +44,30 @@ const sortedByMedian = (rows) => sortedBy(rows, (r) => r.landing_error_m?.median
 export function resultsTable(results, { id = "results-table", ranked = true } = {}) {
   const rows = ranked ? sortedByMedian(results) : results;
   const best = rows.find((r) => r.feasible !== false);
-  const columns = rows.some((r) => r.recorded_fraction !== null && r.recorded_fraction !== undefined)
-    ? [...COLUMNS, RECORDED_COLUMN] : COLUMNS;
-  const width = columns.length + 1;
+  const base = columns();
+  const cols = rows.some((r) => r.recorded_fraction !== null && r.recorded_fraction !== undefined)
+    ? [...base, RECORDED_COLUMN] : base;
+  const width = cols.length + 1;
   const body = [];
   for (const r of rows) {
     body.push(h("tr", { class: r === best ? "best" : "", "data-method": r.method },
       h("td", {}, methodCell(r.method)),
       r.feasible === false
-        ? h("td", { colspan: columns.length, class: "text muted" }, "infeasible")
-        : columns.map(([, f]) => h("td", {}, f(r)))));
+        ? h("td", { colspan: cols.length, class: "text muted" }, "infeasible")
+        : cols.map(([, f]) => h("td", {}, f(r)))));
     const note = [paramText(r), r.note].filter(Boolean).join(" — ");
     if (note) body.push(h("tr", { class: "note-row", "data-note-for": r.method }, h("td", { colspan: width, class: "text notes" }, note)));
   }
   return h("div", { class: "table-wrap" }, h("table", { id },
-    h("thead", {}, h("tr", {}, h("th", { class: "text" }, "Method"), columns.map(([t, , tip]) => h("th", { title: tip }, t)))),
+    h("thead", {}, h("tr", {}, h("th", { class: "text" }, "Method"), cols.map(([t, , tip]) => h("th", { title: tip }, t)))),
     h("tbody", {}, body)));
 }
 
-const SWEEP_COLUMNS = [
+const sweepColumns = () => [
   ["e/D median", (r) => num(r.e_over_d_median, 3), "Median over the moments of the landing error ÷ the distance from home at that moment"],
   ["e/D p90", (r) => num(r.e_over_d_p90, 3), "90th percentile over the moments of e/D: the bad moments"],
-  ["Median error [m]", (r) => num(r.median_error_m, 1), "Median over the moments of the median landing error"],
-  ["Moments ≤ 20 m", (r) => pct(r.share_within_20m), "Share of the moments of GNSS loss after which the median landing was within 20 m of home"],
+  [`Median error [${lenUnit()}]`, (r) => num(len(r.median_error_m), 1), "Median over the moments of the median landing error"],
+  [`Moments ≤ ${thresholdLabel(20)}`, (r) => pct(r.share_within_20m), "Share of the moments of GNSS loss after which the median landing was within 20 m (66 ft) of home"],
   ["Moments", (r) => r.instants ?? "—", "Moments of GNSS loss this method was flown from"],
 ];
 
@@ -72,6 +75,7 @@ const SWEEP_COLUMNS = [
 export function sweepSummaryTable(summary, { id = "loss-sweep-table" } = {}) {
   const rows = sortedBy(summary, (r) => r.e_over_d_median);
   const best = rows.find((r) => r.feasible !== false && r.e_over_d_median !== null && r.e_over_d_median !== undefined);
+  const SWEEP_COLUMNS = sweepColumns();
   return h("div", { class: "table-wrap" }, h("table", { id },
     h("thead", {}, h("tr", {}, h("th", { class: "text" }, "Method"), SWEEP_COLUMNS.map(([t, , tip]) => h("th", { title: tip }, t)))),
     h("tbody", {}, rows.map((r) => h("tr", { class: r === best ? "best" : "", "data-method": r.method },
@@ -82,15 +86,15 @@ export function sweepSummaryTable(summary, { id = "loss-sweep-table" } = {}) {
 export function pooledTable(pooled, { lossSweep = false } = {}) {
   const rows = sortedByMedian(pooled);
   const cols = [
-    ["Median error [m]", (r) => num(r.landing_error_m?.median, 1), "Median landing error over every draw of every flight"],
-    ["Mean error [m]", (r) => num(r.landing_error_m?.mean, 1), null],
-    ["p95 error [m]", (r) => num(r.landing_error_m?.p95, 1), null],
+    [`Median error [${lenUnit()}]`, (r) => num(len(r.landing_error_m?.median), 1), "Median landing error over every draw of every flight"],
+    [`Mean error [${lenUnit()}]`, (r) => num(len(r.landing_error_m?.mean), 1), null],
+    [`p95 error [${lenUnit()}]`, (r) => num(len(r.landing_error_m?.p95), 1), null],
     ["e/D median", (r) => num(r.e_over_d_median, 3), "Median of landing error ÷ distance from home at the loss: comparable across flights of different size"],
     ["e/D p90", (r) => num(r.e_over_d_p90, 3), "90th percentile of e/D: how bad the bad cases are"],
-    ["≤ 5 m", (r) => pct(r.success_rate?.["5m"]), null],
-    ["≤ 10 m", (r) => pct(r.success_rate?.["10m"]), null],
-    ["≤ 20 m", (r) => pct(r.success_rate?.["20m"]), "Share of draws landing within 20 m of home"],
-    ...(lossSweep ? [["Moments ≤ 20 m", (r) => pct(r.share_within_20m), "Share of the moments of GNSS loss (all flights) after which the median landing was within 20 m"],
+    [`≤ ${thresholdLabel(5)}`, (r) => pct(r.success_rate?.["5m"]), null],
+    [`≤ ${thresholdLabel(10)}`, (r) => pct(r.success_rate?.["10m"]), null],
+    [`≤ ${thresholdLabel(20)}`, (r) => pct(r.success_rate?.["20m"]), "Share of draws landing within 20 m (66 ft) of home"],
+    ...(lossSweep ? [[`Moments ≤ ${thresholdLabel(20)}`, (r) => pct(r.share_within_20m), "Share of the moments of GNSS loss (all flights) after which the median landing was within 20 m"],
       ["Moments", (r) => r.instants ?? "—", "Moments of GNSS loss flown, over all flights"]] : []),
     ["Finished", (r) => pct(r.finished_rate), FINISHED_HELP],
     ["Flights", (r) => (Array.isArray(r.flights) ? r.flights.length : r.flights ?? "—"), null],

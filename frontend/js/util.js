@@ -115,3 +115,14 @@ export function errorBox(err, title = "The server refused this") {
 }
 
 export const isAbort = (err) => err && (err.name === "AbortError");
+
+/** "Sat 14 May 2026, 11:30 (Europe/Paris)": the log's start in the home point's zone, as the server gave it. */
+export function localWhen(iso, zone) {
+  // the ISO text carries the local wall clock and its offset: show that clock, not the browser's
+  const m = /^(\d{4})-(\d{2})-(\d{2})T(\d{2}):(\d{2})/.exec(iso || "");
+  if (!m) return "time unknown";
+  const date = new Date(Date.UTC(+m[1], +m[2] - 1, +m[3]));
+  const day = date.toLocaleDateString("en-GB", { weekday: "short", day: "numeric", month: "short", year: "numeric", timeZone: "UTC" });
+  return `${day}, ${m[4]}:${m[5]}${zone ? ` (${zone})` : ""}`;
+}
+

@@ -66,7 +66,9 @@ def test_upload_get_list_delete(lib_client):
     r = lib_client.post(
         "/api/flights",
         files={"log": ("C:\\Users\\pilot\\steady.csv", log), "anemometer": ("../../anem.txt", anem)},
-        data={"name": "my steady flight", "orientuv": "std", "clock_offset_s": "0"},
+        # an anemometer offset the bundled "steady" sample was not loaded with: a new reading of its
+        # files, so a new flight (the same files read the same way would be a duplicate: 200)
+        data={"name": "my steady flight", "orientuv": "std", "clock_offset_s": "0.5"},
     )
     assert r.status_code == 201, r.text
     body = r.json()

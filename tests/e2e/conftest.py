@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from tests.e2e.helpers import REPO, Server, _free_port, check_page, open_page
+from tests.e2e.tileserver import TileServer
 
 CHROMIUM = Path("/usr/bin/chromium")
 # Flags for Debian Chromium in a container: no sandbox (no user namespaces), no GPU, nothing
@@ -47,11 +48,14 @@ from playwright.sync_api import sync_playwright  # noqa: E402  (after the skip: 
 
 
 @contextmanager
-def running_server(data_dir: Path, *extra_args: str, token: str = ""):
-    """``homewind serve`` on a free 127.0.0.1 port until the block ends; yields a Server."""
+def running_server(data_dir: Path, *extra_args: str, token: str = "", env: dict[str, str] | None = None):
+    """``homewind serve`` on a free 127.0.0.1 port until the block ends; yields a Server.
+
+    ``env``: extra ``HOMEWIND_*`` settings (e.g. the base map's tile URL).
+    """
     port = _free_port()
     log = open(data_dir / "server.log", "wb")
-    env = {**os.environ, "HOMEWIND_API_TOKEN": token}
+    env = {**os.environ, "HOMEWIND_API_TOKEN": token, **(env or {})}
     proc = subprocess.Popen(
         [sys.executable, "-m", "homewind", "serve", "--host", "127.0.0.1", "--port", str(port),
          "--data-dir", str(data_dir), *extra_args],
@@ -95,6 +99,25 @@ def token_server(tmp_path) -> Server:
     """A server that wants ``Authorization: Bearer`` on writes (no samples: quick to start)."""
     with running_server(tmp_path, "--no-samples", token=TEST_TOKEN) as srv:
         srv.token = TEST_TOKEN
+        yield srv
+
+
+TILE_ATTRIBUTION = "Test tiles made by the e2e suite"
+
+
+@pytest.fixture(scope="session")
+def tile_server():
+    """A local XYZ tile server (127.0.0.1, PNG tiles made by the test)."""
+    with TileServer() as tiles:
+        yield tiles
+
+
+@pytest.fixture(scope="session")
+def map_server(tmp_path_factory, tile_server) -> Server:
+    """A server with the base map on (HOMEWIND_TILE_URL = the local tile server) and the samples."""
+    env = {"HOMEWIND_TILE_URL": tile_server.template, "HOMEWIND_TILE_ATTRIBUTION": TILE_ATTRIBUTION}
+    with running_server(tmp_path_factory.mktemp("homewind-map-data"), env=env) as srv:
+        srv.tiles = tile_server
         yield srv
 
 

@@ -44,13 +44,20 @@ class Server:
         except urllib.error.HTTPError as exc:
             return exc.code, json.loads(exc.read() or b"null")
 
-    def upload(self, path: Path, name: str | None = None) -> tuple[int, dict]:
-        """POST /api/flights with one file (multipart built by hand: stdlib only)."""
+    def upload(self, path: Path, name: str | None = None, fields: dict[str, str] | None = None,
+               payload: bytes | None = None) -> tuple[int, dict]:
+        """POST /api/flights with one file (multipart built by hand: stdlib only).
+
+        ``fields``: text fields of the form (e.g. ``strip_location``); ``payload``: bytes to send
+        instead of the file's (a variant of a sample, so the library does not take it for a duplicate).
+        """
         boundary = "homewind-e2e-boundary"
-        payload = path.read_bytes()
+        payload = path.read_bytes() if payload is None else payload
         parts = [
             f"--{boundary}\r\nContent-Disposition: form-data; name=\"log\"; filename=\"{name or path.name}\"\r\n"
             "Content-Type: text/csv\r\n\r\n".encode() + payload + b"\r\n",
+            *(f"--{boundary}\r\nContent-Disposition: form-data; name=\"{k}\"\r\n\r\n{v}\r\n".encode()
+              for k, v in (fields or {}).items()),
             f"--{boundary}--\r\n".encode(),
         ]
         req = urllib.request.Request(self.base + "/api/flights", data=b"".join(parts), method="POST",

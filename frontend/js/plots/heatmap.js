@@ -2,6 +2,9 @@
 // paper-style line plot along α + β = 1.
 
 import { axis, baseLayout, draw } from "./common.js";
+import { len, lenUnit } from "../units.js";
+
+const grid = (z) => z.map((row) => row.map((v) => (v === null ? null : len(v))));
 
 // ColorBrewer YlOrRd, low -> high
 export const ERROR_SCALE = [[0, "#ffffcc"], [0.25, "#fed976"], [0.5, "#fd8d3c"], [0.75, "#e31a1c"], [1, "#800026"]];
@@ -10,12 +13,12 @@ export async function drawHeatmap(el, sw, current) {
   const traces = [
     // light = small error, dark red = large: plotly.js's own "YlOrRd" runs the other way
     // (dark red at the minimum), which read as "red = best" to a pilot
-    { type: "heatmap", x: sw.betas, y: sw.alphas, z: sw.median_error_m, colorscale: ERROR_SCALE,
-      colorbar: { title: { text: "median<br>error [m]", side: "right" }, thickness: 12 },
-      hovertemplate: "α %{y:.2f}, β %{x:.2f}<br>median error %{z:.1f} m<extra></extra>" },
+    { type: "heatmap", x: sw.betas, y: sw.alphas, z: grid(sw.median_error_m), colorscale: ERROR_SCALE,
+      colorbar: { title: { text: `median<br>error [${lenUnit()}]`, side: "right" }, thickness: 12 },
+      hovertemplate: `α %{y:.2f}, β %{x:.2f}<br>median error %{z:.1f} ${lenUnit()}<extra></extra>` },
     { type: "scatter", mode: "markers", name: "paper's settings",
       x: sw.paper_settings.map((p) => p.beta), y: sw.paper_settings.map((p) => p.alpha),
-      text: sw.paper_settings.map((p) => `${p.median_error_m.toFixed(1)} m`),
+      text: sw.paper_settings.map((p) => `${len(p.median_error_m).toFixed(1)} ${lenUnit()}`),
       marker: { symbol: "circle-open", size: 11, color: "#1d2733", line: { width: 2 } },
       hovertemplate: "paper: α %{y:.2f}, β %{x:.2f}<br>median %{text}<extra></extra>" },
   ];
@@ -36,15 +39,15 @@ export async function drawHeatmap(el, sw, current) {
 export async function drawLine(el, sw) {
   const settings = sw.paper_settings.filter((p) => Math.abs(p.alpha + p.beta - 1) < 1e-6);
   const traces = [
-    { type: "scatter", mode: "lines+markers", name: "wpm, α + β = 1", x: sw.line.alpha, y: sw.line.median_error_m,
-      line: { color: "#9467bd" }, hovertemplate: "α %{x:.2f} (β = 1 − α)<br>median %{y:.1f} m<extra></extra>" },
-    { type: "scatter", mode: "markers", name: "paper's settings", x: settings.map((p) => p.alpha), y: settings.map((p) => p.median_error_m),
+    { type: "scatter", mode: "lines+markers", name: "wpm, α + β = 1", x: sw.line.alpha, y: sw.line.median_error_m.map(len),
+      line: { color: "#9467bd" }, hovertemplate: `α %{x:.2f} (β = 1 − α)<br>median %{y:.1f} ${lenUnit()}<extra></extra>` },
+    { type: "scatter", mode: "markers", name: "paper's settings", x: settings.map((p) => p.alpha), y: settings.map((p) => len(p.median_error_m)),
       marker: { size: 10, color: "#1d2733", symbol: "circle-open", line: { width: 2 } },
-      hovertemplate: "paper: α %{x:.2f}<br>median %{y:.1f} m<extra></extra>" },
+      hovertemplate: `paper: α %{x:.2f}<br>median %{y:.1f} ${lenUnit()}<extra></extra>` },
   ];
   const layout = baseLayout({
     xaxis: axis("α  (β = 1 − α)", { autorange: "reversed" }),
-    yaxis: axis("median landing error [m]", { rangemode: "tozero" }),
+    yaxis: axis(`median landing error [${lenUnit()}]`, { rangemode: "tozero" }),
     uirevision: "line",
   });
   await draw(el, traces, layout);

@@ -5,6 +5,8 @@
 
 import { axis, baseLayout, draw } from "./common.js";
 import { methodInfo } from "../util.js";
+import { len, lenUnit, thresholdLabel } from "../units.js";
+import { timeCursorShape } from "./timeseries.js";
 
 // A log axis cannot show 0: the paper preset lands replay exactly home (0 m). Medians below
 // this are drawn at it, the hover label keeps the real figure (the caption says so).
@@ -61,11 +63,13 @@ export async function drawLossSweep(el, sweep, lossTime, onPick) {
   const instants = sweep.instants;
   const x = instants.map((i) => i.time_s);
   let floored = false;
+  const u = lenUnit();
+  const floor = len(FLOOR_M);   // the floor is a display value: 0.1 m or 0.33 ft
   const traces = [{ type: "scatter", mode: "lines", name: "distance", x,
-    y: instants.map((i) => (i.error ? null : Math.max(i.distance_m, FLOOR_M))),
+    y: instants.map((i) => (i.error ? null : Math.max(len(i.distance_m), floor))),
     // dark and dotted: the grey of `bearing` must not be mistaken for it
     line: { color: "#1d2733", width: 1.2, dash: "dot" }, meta: "distance",
-    hovertemplate: "distance from home %{y:.0f} m<extra></extra>" }];
+    hovertemplate: `distance from home %{y:.0f} ${u}<extra></extra>` }];
   for (const method of sweepMethods(sweep)) {
     const info = methodInfo(method);
     const rows = instants.map((i) => (i.results || []).find((r) => r.method === method));
@@ -73,17 +77,17 @@ export async function drawLossSweep(el, sweep, lossTime, onPick) {
     const y = real.map((v) => {
       if (v === null) return null;   // a gap: not prepared, or infeasible at that moment
       if (v < FLOOR_M) floored = true;
-      return Math.max(v, FLOOR_M);
+      return Math.max(len(v), floor);
     });
     traces.push({ type: "scatter", mode: "lines+markers", name: info.label, meta: method, x, y,
-      customdata: rows.map((r, k) => [real[k], r?.e_over_d_median ?? null]),
+      customdata: rows.map((r, k) => [real[k] === null ? null : len(real[k]), r?.e_over_d_median ?? null]),
       line: { color: info.color, width: 2 }, marker: { color: info.color, size: 4 }, connectgaps: false,
-      hovertemplate: `${info.label} %{customdata[0]:.1f} m (e/D %{customdata[1]:.2f})<extra></extra>` });
+      hovertemplate: `${info.label} %{customdata[0]:.1f} ${u} (e/D %{customdata[1]:.2f})<extra></extra>` });
   }
   const spans = windSpans(instants);
   const layout = baseLayout({
     xaxis: axis("flight time of the GNSS loss [s]", { hoverformat: ".1f" }),
-    yaxis: axis("median landing error [m]", { type: "log", dtick: 1, exponentformat: "none" }),
+    yaxis: axis(`median landing error [${u}]`, { type: "log", dtick: 1, exponentformat: "none" }),
     // one label per moment listing every method: a click anywhere above a moment picks it
     hovermode: "x unified",
     // at phone width the 8 legend entries would take one line each and squeeze the plot: two
@@ -93,14 +97,16 @@ export async function drawLossSweep(el, sweep, lossTime, onPick) {
         ? { x: -0.15, entrywidth: Math.floor((el.clientWidth - 76) / 2) - 40, entrywidthmode: "pixels", font: { size: 10 } } : {}) },
     shapes: [
       lossShape(lossTime),
-      { type: "line", name: "near-home", xref: "paper", yref: "y", x0: 0, x1: 1, y0: NEAR_M, y1: NEAR_M,
+      { type: "line", name: "near-home", xref: "paper", yref: "y", x0: 0, x1: 1, y0: len(NEAR_M), y1: len(NEAR_M),
         line: { color: "#1a7f37", width: 1, dash: "dot" } },
+      // the time cursor of the flight page (a moment hovered on a route or in the time series)
+      { ...timeCursorShape(el.dataset.cursorTime ? Number(el.dataset.cursorTime) : null) },
       ...spans.map((sp) => ({ type: "rect", name: "wind-span", layer: "below", xref: "x", yref: "paper",
         x0: sp.lo, x1: sp.hi, y0: 0, y1: 1, fillcolor: "#e8edf2", line: { width: 0 } })),
     ],
     annotations: [lossLabel(lossTime),
-      { xref: "paper", yref: "y", x: 1, y: Math.log10(NEAR_M), xanchor: "right", yanchor: "bottom", showarrow: false,
-        text: `${NEAR_M} m`, font: { color: "#1a7f37", size: 10 } },
+      { xref: "paper", yref: "y", x: 1, y: Math.log10(len(NEAR_M)), xanchor: "right", yanchor: "bottom", showarrow: false,
+        text: thresholdLabel(NEAR_M), font: { color: "#1a7f37", size: 10 } },
       ...spans.map((sp) => ({ name: "wind-span", xref: "x", yref: "paper", x: (sp.lo + sp.hi) / 2, y: 0, yanchor: "bottom",
         showarrow: false, text: `${sp.source}<br>wind`, font: { color: "#5b6b7c", size: 10 } }))],
     uirevision: "losssweep",
@@ -117,6 +123,15 @@ export async function drawLossSweep(el, sweep, lossTime, onPick) {
       if (pick && Number.isFinite(t)) pick(t);
     });
   }
+}
+
+/** Move the time cursor (null hides it) without redrawing the lines. */
+export async function setLossSweepCursor(el, t) {
+  if (!window.Plotly || el.dataset.rendered !== "true" || !el.layout) return;
+  const k = el.layout.shapes.findIndex((sh) => sh.name === "time-cursor");
+  if (k < 0) return;
+  await window.Plotly.relayout(el, { [`shapes[${k}]`]: timeCursorShape(t) });
+  el.dataset.cursorTime = t === null ? "" : String(t);
 }
 
 /** Move the loss-time marker without redrawing the lines (no new request either). */

@@ -4,16 +4,19 @@
 
 import * as api from "../api.js";
 import { writeParams } from "../state.js";
-import { h, errorBox, download, debounce, isAbort, num, pct } from "../util.js";
+import { h, errorBox, download, debounce, isAbort, localWhen, num, pct } from "../util.js";
 import { applyServerDefaults, buildControls, normalisePresets, paramsFromState, requestFromState, stateFromParams, PRESET_TEXT, CHRONO_NOTE } from "../controls.js";
 import { resultsTable, sweepSummaryTable } from "../table.js";
-import { summaryCards, verdictLine, warningsBox } from "../summary.js";
-import { drawRoute2d } from "../plots/route2d.js";
-import { drawRoute3d } from "../plots/route3d.js";
-import { drawTimeseries } from "../plots/timeseries.js";
+import { plainVerdict, summaryCards, verdictLine, warningsBox } from "../summary.js";
+import { drawRoute2d, setRouteCursor } from "../plots/route2d.js";
+import { drawRouteMap, setMapCursor } from "../plots/routemap.js";
+import { drawRoute3d, setRoute3dCursor } from "../plots/route3d.js";
+import { attachLossDrag, drawTimeseries, moveLossLine, setTimeCursor } from "../plots/timeseries.js";
 import { drawHeatmap, drawLine } from "../plots/heatmap.js";
 import { drawCloud } from "../plots/cloud.js";
-import { drawLossSweep, moveLossMarker, FLOOR_M } from "../plots/losssweep.js";
+import { drawLossSweep, moveLossMarker, setLossSweepCursor, FLOOR_M } from "../plots/losssweep.js";
+import { getConfig } from "../config.js";
+import { fmtDistance, fmtSpeed } from "../units.js";
 
 const DEBOUNCE_MS = 300;
 // points per plotted series (the server downsamples with LTTB): plenty for a 1280 px plot
@@ -33,9 +36,9 @@ function section(title, id, caption, ...content) {
 
 export async function render(root, { id, params, signal }) {
   root.append(h("p", { class: "muted", id: "flight-loading" }, h("span", { class: "spinner" }), " Loading the flight…"));
-  let row, series, presetsRaw;
+  let row, series, presetsRaw, config;
   try {
-    [row, series, presetsRaw] = await Promise.all([api.getFlight(id), api.getSeries(id, SERIES_POINTS, signal), api.getPresets()]);
+    [row, series, presetsRaw, config] = await Promise.all([api.getFlight(id), api.getSeries(id, SERIES_POINTS, signal), api.getPresets(), getConfig()]);
   } catch (err) {
     if (isAbort(err) || signal.aborted) return;
     root.replaceChildren(h("p", {}, h("a", { href: "#/library" }, "← Library")), errorBox(err, "This flight could not be opened"));
@@ -49,15 +52,23 @@ export async function render(root, { id, params, signal }) {
   applyServerDefaults(presetsRaw?.defaults);   // the one defaults table: the CLI, the API and the exports use it too
   const state = stateFromParams(params);
   writeParams(paramsFromState(state));
+  // the base map: only when the server has a tile URL and this flight kept its position
+  const home = flight.home || null;
+  const mapOn = !!(config?.map && home);
+  const noMapWhy = !config?.map ? null
+    : flight.location_stripped ? "No base map for this flight: it was stored with strip_location, so its latitude and longitude were not kept (only local north/east metres)."
+      : "No base map for this flight: the log has no GNSS position to place it on the map.";
 
   // --- page skeleton
   const status = h("div", { class: "status", id: "rescue-status", role: "status", "aria-live": "polite" });
   const sweepStatus = h("div", { class: "status", id: "sweep-status", role: "status", "aria-live": "polite" });
   const presetBanner = h("div", { class: "note", id: "preset-banner" });
   const resultsBox = h("div", { id: "results" }, h("p", { class: "muted" }, "Computing the first result…"));
-  const el2d = h("div", { class: "plot tall", id: "route2d", role: "figure", "aria-label": "2D route: east and north in metres" });
+  const el2d = h("div", { class: "plot tall", id: "route2d", role: "figure",
+    "aria-label": mapOn ? "2D route on the base map" : "2D route: east and north of home" });
   const el3d = h("div", { class: "plot tall", id: "route3d", role: "figure", "aria-label": "3D route: east, north, up in metres" });
   const elTs = h("div", { class: "plot", id: "timeseries", role: "figure", "aria-label": "Time series" });
+  const tsWrap = h("div", { class: "ts-wrap" }, elTs);   // positions the draggable loss-line handle
   const elCloud = h("div", { class: "plot tall", id: "cloud", role: "figure", "aria-label": "Landing points of every draw around home" });
   const elHeat = h("div", { class: "plot", id: "heatmap", role: "figure", "aria-label": "Median landing error over alpha and beta" });
   const elLine = h("div", { class: "plot", id: "sweep-line", role: "figure", "aria-label": "Median landing error along alpha plus beta equals one" });
@@ -72,12 +83,18 @@ export async function render(root, { id, params, signal }) {
     `Medians under ${FLOOR_M} m (landing exactly home, as the paper preset does) are drawn at ${FLOOR_M} m; the hover label gives the figure.`);
   let lastResult = null;
   const verdict = h("p", { class: "verdict", id: "verdict", "aria-live": "polite" });
+  // the same answer in plain words, for a pilot who has not read the README
+  const verdictPlain = h("p", { class: "verdict-plain", id: "verdict-plain" });
   // what the simulator had to assume for this log (no airflow -> no wind, fitted gusts…):
   // the CLI prints these notes; a pilot needs them to read the numbers
   const notesBox = h("div", { class: "note small", id: "scenario-notes", hidden: true });
   // 2D / 3D tabs: the 3D scene is drawn only while shown (WebGL is slow without a GPU and
   // would hold up the whole page on every update)
-  const caption2d = h("p", { class: "plot-caption", id: "caption-2d" }, "Seen from above. Grey: GNSS track (truth). Dotted: velocities integrated without GNSS. Coloured: each method's return (draw 0, true path); ◆ = where it landed.");
+  const caption2d = mapOn
+    ? h("p", { class: "plot-caption", id: "caption-2d" }, "On the base map. Grey: GNSS track (truth). Black: velocities integrated without GNSS. Coloured: each method's return (draw 0) and where it landed; small dots: every draw's landing; rings: each method's CEP50 around home (hover for its size; scale bar bottom left). ",
+      h("span", { id: "map-attribution" }, `Map tiles: ${config.map.attribution || config.map.origin} (${config.map.origin}).`))
+    : h("p", { class: "plot-caption", id: "caption-2d" }, "Seen from above. Grey: GNSS track (truth). Dotted: velocities integrated without GNSS. Coloured: each method's return (draw 0, true path); ◆ = where it landed.",
+      noMapWhy ? h("span", { class: "note warn small", id: "no-map", style: "display:block; margin-top:6px" }, noMapWhy) : null);
   const caption3d = h("p", { class: "plot-caption", id: "caption-3d", hidden: true }, "Drag to rotate. Up = height above takeoff (stretched when the flight is much wider than high, so climbs stay visible).");
   el3d.hidden = true;
   let dirty3d = true;
@@ -95,6 +112,7 @@ export async function render(root, { id, params, signal }) {
     if (key === "3d" && dirty3d) {
       dirty3d = false;
       await drawRoute3d(el3d, series, lastResult);
+      bindHover(el3d, (pt) => (pt.data?.name === "Dead-reckoned track" ? pt.customdata : null), "route3d");
     } else if (window.Plotly) {
       window.Plotly.Plots.resize(key === "3d" ? el3d : el2d);
     }
@@ -123,7 +141,11 @@ export async function render(root, { id, params, signal }) {
       h("div", {},
         h("p", { style: "margin:0" }, h("a", { href: "#/library" }, "← Library")),
         h("h1", { id: "flight-name" }, flight.name || id),
-        h("p", { class: "muted", style: "margin:0" }, `${flight.dialect || "unknown dialect"} · GNSS ${flight.has_gnss ? "yes" : "no"} · airflow ${flight.has_airflow ? "yes" : "no"}`)),
+        h("p", { class: "muted", style: "margin:0", id: "flight-facts" }, [
+          flight.local_start ? localWhen(flight.local_start, flight.timezone) : "time unknown",
+          flight.aircraft, flight.dialect || "unknown dialect", `GNSS ${flight.has_gnss ? "yes" : "no"}`,
+          `airflow ${flight.airflow_source ? `from the ${flight.airflow_source}` : flight.has_airflow ? "yes" : "no"}`,
+        ].filter(Boolean).join(" · "))),
       h("div", { class: "toolbar", id: "exports", "aria-label": "Export" },
         ...["geojson", "kml"].map((fmt) => {
           const label = fmt === "kml" ? "KML" : "GeoJSON";
@@ -146,6 +168,7 @@ export async function render(root, { id, params, signal }) {
         h("div", { class: "toolbar", style: "justify-content:space-between" }, presetBanner, status,
           h("a", { href: "#controls", class: "small narrow-only", onclick: (e) => { e.preventDefault(); controls.element.scrollIntoView(); } }, "Settings ↓")),
         verdict,
+        verdictPlain,
         notesBox,
         summaryCards(flight, summary),
         warningsBox(summary),
@@ -162,7 +185,7 @@ export async function render(root, { id, params, signal }) {
           lossCaption,
           lossFloorNote,
           lossBox),
-        section("Flight data over time", "timeseries-panel", "Wind is the air mass's velocity over the ground (towards). Red dashed line: GNSS lost.", elTs),
+        section("Flight data over time", "timeseries-panel", "Wind is the air mass's velocity over the ground (towards). Red dashed line: GNSS lost — drag it to move the loss time. Hover to mark the drone's position on the route; hovering the route marks its time here (black line).", tsWrap),
         h("section", { class: "panel", id: "sweep-panel" },
           h("div", { class: "toolbar", style: "justify-content:space-between" }, h("h2", { style: "margin:0" }, "Weighted Proportion Method: α and β"), sweepStatus),
           h("p", { class: "small muted" }, `Median landing error of wpm for every α, β (at most ${SWEEP_MAX_DRAWS} draws per cell). Circles: the paper's four settings. ×: your setting.`),
@@ -199,13 +222,61 @@ export async function render(root, { id, params, signal }) {
   const setBusy = (el, text) => { el.className = "status busy"; el.replaceChildren(h("span", { class: "spinner", "aria-hidden": "true" }), text); };
   const setDone = (el, text) => { el.className = "status"; el.replaceChildren(text); };
 
+  // --- the time cursor: a moment hovered in one plot is marked in the others
+  let cursorBusy = false;
+  let cursorNext = null;
+  async function setCursor(t, source) {
+    if (cursorBusy) { cursorNext = [t, source]; return; }   // coalesce: only the latest moment matters
+    cursorBusy = true;
+    try {
+      const jobs = [];
+      if (source !== "route") jobs.push(mapOn ? setMapCursor(el2d, series, t, home) : setRouteCursor(el2d, series, t));
+      if (!el3d.hidden && !dirty3d && source !== "route3d") jobs.push(setRoute3dCursor(el3d, series, t));
+      else el3d.dataset.cursorTime = t === null ? "" : String(t);   // drawn with it when the tab opens
+      if (source !== "timeseries") jobs.push(setTimeCursor(elTs, t));
+      if (lastLoss && source !== "loss") jobs.push(setLossSweepCursor(elLoss, t));
+      await Promise.all(jobs);
+      root.dataset.cursorTime = t === null ? "" : String(t);
+    } finally {
+      cursorBusy = false;
+    }
+    // one frame later the browser has painted it: what the benchmark times
+    requestAnimationFrame(() => document.dispatchEvent(new CustomEvent("homewind:cursor", { detail: { t, source } })));
+    if (cursorNext) {
+      const [nt, ns] = cursorNext;
+      cursorNext = null;
+      setCursor(nt, ns);
+    }
+  }
+  function bindHover(el, timeOf, source) {
+    if (el.dataset.hoverBound || typeof el.on !== "function") return;
+    el.dataset.hoverBound = "true";
+    el.on("plotly_hover", (ev) => {
+      const pt = ev?.points?.[0];
+      const t = pt ? timeOf(pt) : null;
+      if (Number.isFinite(t)) setCursor(t, source);
+    });
+  }
+  const forwardTime = (pt) => (["GNSS track (truth)", "Dead-reckoned track"].includes(pt.data?.name) ? pt.customdata : null);
+  const drawRoute = async (result) => {
+    if (mapOn) await drawRouteMap(el2d, series, result, { home, map: config.map });
+    else await drawRoute2d(el2d, series, result);
+    bindHover(el2d, forwardTime, "route");
+  };
+
   // --- plots that do not depend on the rescue
   // routes first: they are on the first screen, the time series is below the fold
-  await drawRoute2d(el2d, series, null);
+  await drawRoute(null);
   if (state.route === "3d") await showRoute("3d", false);
   performance.mark("homewind:routes");
   await drawTimeseries(elTs, series, state.loss_time_s ?? series.loss_time_default_s);
   if (signal.aborted) return;
+  bindHover(elTs, (pt) => pt.x, "timeseries");
+  // the loss line is a handle too: dragging it sets the loss time (slider, URL and result follow)
+  attachLossDrag(tsWrap, elTs, {
+    duration: flight.duration_s ?? series.t[series.t.length - 1],
+    onDrop: (t) => controls.setLossTime(t),
+  }).place();
   // interactive now: the forward plots are drawn and the controls work; the first result
   // follows (a change before it arrives simply aborts it and asks again)
   controls.setEnabled(true);
@@ -238,11 +309,12 @@ export async function render(root, { id, params, signal }) {
       controls.markInvalid(null);
       resultsBox.replaceChildren(resultsTable(result.results));
       verdict.replaceChildren(...verdictLine(result));
+      verdictPlain.textContent = plainVerdict(result);
       showNotes(result);
       controls.showResolved(result.scenario);
       resultsBox.style.opacity = "1";
       await Promise.all([
-        drawRoute2d(el2d, series, result), drawCloud(elCloud, result),
+        drawRoute(result), drawCloud(elCloud, result),
         state.route === "3d" ? drawRoute3d(el3d, series, result) : ((dirty3d = true), null),
         drawTimeseries(elTs, series, result.loss.time_s),
       ]);
@@ -251,7 +323,7 @@ export async function render(root, { id, params, signal }) {
       status.dataset.busy = "false";
       status.dataset.seq = String(seq);
       status.dataset.request = JSON.stringify(body);   // what produced the plots on screen
-      setDone(status, `Updated in ${((performance.now() - t0) / 1000).toFixed(1)} s. GNSS lost at t0 = ${result.loss.time_s.toFixed(0)} s, ${result.loss.distance_m.toFixed(0)} m from home.`);
+      setDone(status, `Updated in ${((performance.now() - t0) / 1000).toFixed(1)} s. GNSS lost at t0 = ${result.loss.time_s.toFixed(0)} s, ${fmtDistance(result.loss.distance_m, 0)} from home.`);
       root.dataset.ready = "true";
     } catch (err) {
       if (isAbort(err) || ctl.signal.aborted || signal.aborted) return;
@@ -289,7 +361,8 @@ export async function render(root, { id, params, signal }) {
     elCloud.replaceChildren(h("p", { class: "muted plot-empty" }, "No landings to show for these settings."));
     elCloud.dataset.rendered = "false";
     dirty3d = true;
-    await drawRoute2d(el2d, series, null);
+    verdictPlain.textContent = "";
+    await drawRoute(null);
     if (seq === rescueSeq && state.route === "3d") { dirty3d = false; await drawRoute3d(el3d, series, null); }
     root.dataset.ready = "true";
   }
@@ -306,7 +379,7 @@ export async function render(root, { id, params, signal }) {
     }
     if (sc.u_max !== null && sc.u_max !== undefined) {
       const why = sc.u_max_source;   // a sentence: rated, demonstrated, or set by the preset / an override
-      items.push(h("li", { "data-testid": "note-umax" }, h("strong", {}, "Top air speed: "), `${num(sc.u_max, 1)} m/s${why ? ` — ${why}` : ""}`));
+      items.push(h("li", { "data-testid": "note-umax" }, h("strong", {}, "Top air speed: "), `${fmtSpeed(sc.u_max, 1)}${why ? ` — ${why}` : ""}`));
     }
     if (sc.vertical_rates_source) items.push(h("li", { "data-testid": "note-vertical" }, h("strong", {}, "Climb and descent: "), sc.vertical_rates_source));
     if (flight.has_airflow && Number.isFinite(sc.k_true) && Number.isFinite(sc.calibration_k)) {
@@ -406,8 +479,10 @@ export async function render(root, { id, params, signal }) {
       lastLoss = res.loss_sweep;
       elLoss.hidden = false;
       lossCaption.hidden = false;
+      elLoss.dataset.cursorTime = root.dataset.cursorTime || "";
       await drawLossSweep(elLoss, lastLoss, currentLossTime(), pickLossTime);
       if (ctl.signal.aborted || signal.aborted) return;
+      bindHover(elLoss, (pt) => pt.x, "loss");
       lossFloorNote.hidden = elLoss.dataset.floored !== "true";
       lossBox.style.opacity = "1";
       lossBox.replaceChildren(h("h3", {}, "Over every moment"), sweepSummaryTable(lastLoss.summary));
@@ -461,6 +536,7 @@ export async function render(root, { id, params, signal }) {
     rescueSoon();
     if (key === "loss_time_s") {
       if (lastLoss) moveLossMarker(elLoss, currentLossTime());
+      if (Number(elTs.dataset.lossTime) !== currentLossTime()) moveLossLine(elTs, currentLossTime());
     } else if (lossWanted && JSON.stringify(lossBody()) !== lossKey) {
       // stale at once, like the table: the lines on screen no longer answer these settings
       lossStatus.dataset.busy = "true";
