@@ -189,3 +189,13 @@ def upload_refused(pg, path):
     message = pg.locator("#upload-error [data-testid=error-message]")
     message.wait_for()
     return message
+
+
+def open_uploaded(pg) -> None:
+    """After pressing Upload: wait for the new flight's view, or, when the library already had these
+    files (issue 12: nothing is added, the page links to the stored flight), follow that link."""
+    pg.wait_for_function("() => location.hash.startsWith('#/flight/') || !!document.getElementById('duplicate-link')",
+                         timeout=READY_TIMEOUT_MS, polling=100)
+    if not pg.evaluate("location.hash.startsWith('#/flight/')"):
+        pg.click("#duplicate-link")
+    pg.wait_for_url("**/#/flight/**")

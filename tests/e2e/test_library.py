@@ -7,7 +7,7 @@ import json
 import pytest
 
 from tests.conftest import SAMPLES
-from tests.e2e.helpers import check_page, open_page, upload_refused, wait_idle, wait_ready
+from tests.e2e.helpers import check_page, open_page, open_uploaded, upload_refused, wait_idle, wait_ready
 
 pytestmark = pytest.mark.e2e
 
@@ -29,7 +29,7 @@ def test_upload_real_log_renders_2d_and_3d_routes(page, realdata):
     wait_ready(page, "library")
     page.set_input_files("#log-file", str(realdata / REAL_LOG))
     page.click("#upload-button")
-    page.wait_for_url("**/#/flight/**")
+    open_uploaded(page)   # test_attitude_wind may have stored this log already: then the page links to it
     wait_ready(page, "flight")
     wait_idle(page)
     assert page.locator("#flight-name").inner_text() == "test_drone_log.csv"

@@ -4,7 +4,8 @@
 
 import * as api from "../api.js";
 import { navigate } from "../state.js";
-import { h, $, duration, errorBox } from "../util.js";
+import { h, $, duration, errorBox, localWhen } from "../util.js";
+import { fmtDistance } from "../units.js";
 
 // Column-mapping presets of the merged research logs (DESIGN §2.3); "" = detect the DJI dialect
 // (every DJI CSV export, Litchi, djiparsetxt, raw DJI records up to format version 12);
@@ -52,14 +53,24 @@ const ORIENTUV = [
 function dropzone(id, title, hint, accept) {
   const input = h("input", { type: "file", id, name: id, accept, class: "visually-hidden-file" });
   const nameLine = h("div", { class: "file-name", "data-testid": `${id}-name` }, "No file chosen");
+  // a chosen file can be taken back (e.g. the anemometer log of a refused upload)
+  const clear = h("button", { type: "button", class: "small", id: `${id}-clear`, hidden: true, "aria-label": `Clear the ${title.toLowerCase()}` }, "Clear");
+  clear.addEventListener("click", (ev) => {
+    ev.stopPropagation();
+    input.value = "";
+    input.dispatchEvent(new Event("change"));
+  });
   const zone = h("div", { class: "dropzone", tabindex: "0", role: "button",
     "aria-label": `${title}: drop a file or press Enter to choose one` },
     h("div", {}, h("strong", {}, title)),
     h("div", { class: "muted small" }, hint),
-    nameLine,
+    h("div", { class: "toolbar", style: "justify-content:center" }, nameLine, clear),
     h("label", { for: id, class: "small", style: "font-weight:400" }, "or choose a file: "),
     input);
-  const show = () => { nameLine.textContent = input.files[0] ? `${input.files[0].name} (${(input.files[0].size / 1024).toFixed(0)} KiB)` : "No file chosen"; };
+  const show = () => {
+    nameLine.textContent = input.files[0] ? `${input.files[0].name} (${(input.files[0].size / 1024).toFixed(0)} KiB)` : "No file chosen";
+    clear.hidden = !input.files[0];
+  };
   input.addEventListener("change", show);
   zone.addEventListener("click", (ev) => { if (ev.target === zone) input.click(); });
   zone.addEventListener("keydown", (ev) => {
@@ -223,6 +234,15 @@ function uploadPanel(signal) {
       if (signal.aborted) return;
       const row = resp.flight || resp;   // 201 {"flight": row, "summary": ...}
       status.className = "status";
+      if (resp.duplicate) {
+        // 200: the library already holds these files read this way; nothing was added
+        progressWrap.hidden = true;
+        errors.replaceChildren(h("div", { class: "note", id: "duplicate-note", role: "status" },
+          h("strong", {}, "Already in the library. "),
+          `These files were uploaded before as “${row.name}”${row.local_start ? ` (${localWhen(row.local_start, row.timezone)})` : ""}; no copy was added. `,
+          h("a", { href: `#/flight/${encodeURIComponent(row.id)}`, id: "duplicate-link" }, `Open “${row.name}”`)));
+        return;
+      }
       if (resp.summary?.checks?.reread) {
         status.replaceChildren(`Stored “${row.name}”.`);
         offerReread(row, resp.summary, sent);
@@ -257,9 +277,40 @@ function uploadPanel(signal) {
   return form;
 }
 
+// the columns a pilot sorts by; value(row) is the sort key (null sorts last)
+const COLUMNS = [
+  { key: "name", label: "Name", text: true, value: (r) => r.name.toLowerCase() },
+  { key: "when", label: "Date, local time", text: true, value: (r) => r.start_utc || null },
+  { key: "aircraft", label: "Aircraft", text: true, value: (r) => (r.aircraft || "").toLowerCase() || null },
+  { key: "duration", label: "Duration", value: (r) => r.duration_s },
+  { key: "distance", label: "Max distance", value: (r) => r.max_distance_m },
+  { key: "anemometer", label: "Anemometer", text: true, value: (r) => (r.airflow_source === "anemometer" ? 0 : 1) },
+  { key: "airflow", label: "Airflow from", text: true, value: (r) => r.airflow_source || null },
+  { key: "dialect", label: "Log", text: true, value: (r) => r.dialect || null },
+];
+const view = { sort: "when", dir: -1, filter: "" };   // newest first; kept while the page lives
+
+const whenText = (r) => (r.local_start ? localWhen(r.local_start, r.timezone) : "time unknown");
+/** Everything a filter word may match in a row (what the row shows, plus the zone). */
+const haystack = (r) => [r.name, whenText(r), r.aircraft, r.dialect, r.airflow_source || "no airflow",
+  r.airflow_source === "anemometer" ? "anemometer" : "", r.timezone].filter(Boolean).join(" ").toLowerCase();
+
+function sortRows(rows) {
+  const col = COLUMNS.find((c) => c.key === view.sort) || COLUMNS[0];
+  return rows.slice().sort((a, b) => {
+    const va = col.value(a);
+    const vb = col.value(b);
+    if (va === null || va === undefined) return vb === null || vb === undefined ? 0 : 1;
+    if (vb === null || vb === undefined) return -1;
+    return (va < vb ? -1 : va > vb ? 1 : 0) * view.dir;
+  });
+}
+
 function flightTable(rows, refresh) {
   if (!rows.length) return h("p", { class: "muted" }, "No flights yet.");
-  const body = rows.map((row) => {
+  const words = view.filter.toLowerCase().split(/\s+/).filter(Boolean);
+  const shown = sortRows(rows.filter((r) => words.every((w) => haystack(r).includes(w))));
+  const body = shown.map((row) => {
     const del = h("button", { class: "small danger", type: "button", "aria-label": `Delete ${row.name}` }, "Delete");
     del.addEventListener("click", async () => {
       if (del.dataset.armed !== "1") {   // two-step delete instead of a blocking confirm()
@@ -277,18 +328,29 @@ function flightTable(rows, refresh) {
     });
     return h("tr", { "data-flight-id": row.id },
       h("td", { class: "text" }, h("a", { href: `#/flight/${encodeURIComponent(row.id)}` }, row.name)),
-      h("td", { class: "text" }, row.dialect || "—"),
-      h("td", {}, duration(row.duration_s)),
-      h("td", {}, row.samples ?? "—"),
-      h("td", { class: "text" }, row.has_gnss ? "yes" : "no"),
-      h("td", { class: "text" }, row.has_airflow ? "yes" : "no"),
+      h("td", { class: "text", "data-col": "when", title: row.start_utc ? `UTC ${row.start_utc}` : "the log has no absolute time, or its position is unknown" }, whenText(row)),
+      h("td", { class: "text", "data-col": "aircraft" }, row.aircraft || "—"),
+      h("td", { "data-col": "duration" }, duration(row.duration_s)),
+      h("td", { "data-col": "distance", "data-value": row.max_distance_m ?? "" }, fmtDistance(row.max_distance_m, 0)),
+      h("td", { class: "text", "data-col": "anemometer" }, row.airflow_source === "anemometer" ? "yes" : "no"),
+      h("td", { class: "text", "data-col": "airflow" }, row.airflow_source || "none"),
+      h("td", { class: "text", "data-col": "dialect" }, `${row.dialect || "—"}${row.has_gnss ? "" : " · no GNSS"}`),
       h("td", { class: "text" }, row.sample ? h("span", { class: "muted" }, "bundled sample") : del));
   });
-  return h("div", { class: "table-wrap" }, h("table", {},
-    h("thead", {}, h("tr", {},
-      h("th", { class: "text" }, "Name"), h("th", { class: "text" }, "Dialect"), h("th", {}, "Duration [m:ss]"),
-      h("th", {}, "Samples"), h("th", { class: "text" }, "GNSS"), h("th", { class: "text" }, "Airflow"), h("th", { class: "text" }, ""))),
-    h("tbody", {}, body)));
+  const head = COLUMNS.map((c) => {
+    const sorted = view.sort === c.key;
+    const btn = h("button", { type: "button", class: "sort", "data-sort": c.key }, c.label);
+    btn.addEventListener("click", () => {
+      view.dir = sorted ? -view.dir : (c.text && c.key !== "when" ? 1 : -1);
+      view.sort = c.key;
+      refresh(false);
+    });
+    return h("th", { class: c.text ? "text" : "", "aria-sort": sorted ? (view.dir > 0 ? "ascending" : "descending") : "none" }, btn);
+  });
+  return h("div", { class: "table-wrap" }, h("table", { id: "flights-table" },
+    h("thead", {}, h("tr", {}, head, h("th", { class: "text" }, ""))),
+    h("tbody", {}, body)),
+  shown.length ? null : h("p", { class: "muted", id: "no-match" }, `No flight matches “${view.filter}”.`));
 }
 
 export async function render(root, { signal }) {
@@ -301,7 +363,28 @@ export async function render(root, { signal }) {
           "Upload a DJI flight log to see how well each return-home method would have brought the drone back without GNSS."))),
     h("div", { class: "stack" }, uploadPanel(signal), samplesBox, listBox));
 
-  const refresh = async () => {
+  let lastRows = null;
+  const filterBox = h("input", { type: "search", id: "flight-filter", placeholder: "name, date, aircraft, airflow…",
+    value: view.filter, "aria-label": "Filter the flights" });
+  const tools = h("div", { class: "library-tools" },
+    h("div", {}, h("label", { for: "flight-filter", style: "margin-top:0" }, "Filter"), filterBox),
+    h("p", { class: "small muted", style: "margin:0" }, "Click a column to sort. Dates are the log's start in the local time of its takeoff point."));
+  const drawTable = (own) => listBox.replaceChildren(h("h2", {}, "Your flights"), own.length ? tools : null,
+    flightTable(own, refresh), h("p", { class: "small muted", id: "flight-count" },
+      `${own.length} flight${own.length === 1 ? "" : "s"}`));
+  filterBox.addEventListener("input", () => {
+    view.filter = filterBox.value;
+    if (lastRows) refresh(false);
+  });
+  const refresh = async (fetchAgain = true) => {
+    if (!fetchAgain && lastRows) {   // a sort or a filter: no request
+      const typing = document.activeElement === filterBox;
+      const sortKey = document.activeElement?.dataset?.sort;
+      drawTable(lastRows);
+      if (typing) filterBox.focus();
+      else if (sortKey) listBox.querySelector(`button[data-sort="${sortKey}"]`)?.focus();
+      return;
+    }
     let rows;
     try {
       rows = await api.listFlights();
@@ -335,7 +418,8 @@ export async function render(root, { signal }) {
             x.description ? h("div", { class: "sub", style: "margin-top:4px" }, x.description) : null);
         }))
         : h("p", { class: "muted" }, "No bundled samples in this library."));
-    listBox.replaceChildren(h("h2", {}, "Your flights"), flightTable(own, refresh));
+    lastRows = own;
+    drawTable(own);
     root.dataset.ready = "true";
   };
   await refresh();
