@@ -15,7 +15,7 @@ import pytest
 
 from tests.conftest import SAMPLES
 from tests.e2e.conftest import TILE_ATTRIBUTION
-from tests.e2e.helpers import check_page, open_flight, open_page
+from tests.e2e.helpers import ARTEFACTS, check_page, open_flight, open_page
 
 pytestmark = pytest.mark.e2e
 
@@ -80,8 +80,20 @@ def test_the_route_is_drawn_on_tiles_from_the_local_tile_server(browser, map_ser
         assert re.fullmatch(r"\d+ (m|km)", pg.locator("#route2d").get_attribute("data-scale"))
         assert TILE_ATTRIBUTION in pg.locator("#caption-2d").inner_text()
         assert pg.locator("#route2d canvas").count() >= 1   # MapLibre's WebGL canvas
+        # the time cursor on the map: hover the time series, the drone's position is marked
+        pg.locator("#timeseries").scroll_into_view_if_needed()
+        x, y = pg.evaluate("""() => { const el = document.getElementById('timeseries'); const xa = el._fullLayout.xaxis;
+            const r = el.getBoundingClientRect(); return [r.left + xa._offset + xa.l2p(150), r.top + el._fullLayout._size.t + 30]; }""")
+        pg.mouse.move(x, y)
+        pg.wait_for_function("() => document.getElementById('route2d').dataset.cursorTime", polling=100)
+        marked = pg.evaluate("""() => { const m = document.getElementById('route2d')._fullLayout.map._subplot.map;
+            const d = m.getSource('homewind-time-cursor').serialize().data;
+            return m.getLayer('homewind-time-cursor') ? (d.features || d.geojson?.features || []).length : -1; }""")
+        assert marked == 1
         _check_requests(urls, map_server)
         assert pg.evaluate("window.__violations") == []
+        pg.locator("#route-panel").scroll_into_view_if_needed()
+        pg.screenshot(path=str(ARTEFACTS / "pilot-map-1280-route.png"))
     finally:
         check_page(pg, "pilot-map-1280")
 
@@ -93,6 +105,10 @@ def test_the_map_at_phone_width(browser, map_server):
         box = pg.locator("#route2d").bounding_box()
         assert box["width"] <= 390 and box["height"] >= 300
         _check_requests(urls, map_server)
+        pg.locator("#route-panel").scroll_into_view_if_needed()
+        pg.screenshot(path=str(ARTEFACTS / "pilot-map-390-route.png"))
+        pg.locator("#verdict").scroll_into_view_if_needed()
+        pg.screenshot(path=str(ARTEFACTS / "pilot-map-390-top.png"))
     finally:
         check_page(pg, "pilot-map-390")
 

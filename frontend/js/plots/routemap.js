@@ -99,18 +99,32 @@ const hoverLen = (lat, lon, home) => {
   return `east ${fmtLen(e)}, north ${fmtLen(n)}`;
 };
 
-function cursorTrace(home, pos) {
-  const ll = pos ? toLatLon(home, [pos.north], [pos.east]) : { lat: [], lon: [] };
-  return { type: "scattermap", mode: "markers", name: "time cursor", showlegend: false, lat: ll.lat, lon: ll.lon,
-    marker: { size: 15, color: "#b42318", opacity: 0.9 }, hoverinfo: "skip" };
+// The time cursor is a MapLibre layer of our own, not a Plotly trace: restyling any scattermap trace
+// rebuilds every trace's layers (≈ 300 ms on the 30-minute flight in software WebGL), while setting
+// the data of one GeoJSON source is a single repaint. Plotly keeps layers it did not make until it
+// changes the style; then the next call adds it again.
+const CURSOR_ID = "homewind-time-cursor";
+
+function cursorData(home, pos) {
+  const ll = pos ? toLatLon(home, [pos.north], [pos.east]) : null;
+  return { type: "FeatureCollection",
+    features: ll ? [{ type: "Feature", properties: {}, geometry: { type: "Point", coordinates: [ll.lon[0], ll.lat[0]] } }] : [] };
 }
 
-/** Mark the drone's position at time `t` on the map (null hides it): one restyle of the cursor trace. */
+/** Mark the drone's position at time `t` on the map (null hides it). */
 export async function setMapCursor(el, series, t, home) {
-  if (!window.Plotly || el.dataset.rendered !== "true" || !el.data) return;
+  const m = el._fullLayout?.map?._subplot?.map;
+  if (!m || el.dataset.rendered !== "true") return;
   const pos = t === null ? null : positionAt(series, t);
-  const ll = pos ? toLatLon(home, [pos.north], [pos.east]) : { lat: [], lon: [] };
-  await window.Plotly.restyle(el, { lat: [ll.lat], lon: [ll.lon] }, [el.data.length - 1]);
+  const data = cursorData(home, pos);
+  const source = m.getSource(CURSOR_ID);
+  if (source) {
+    source.setData(data);
+  } else {
+    m.addSource(CURSOR_ID, { type: "geojson", data });
+    m.addLayer({ id: CURSOR_ID, type: "circle", source: CURSOR_ID,
+      paint: { "circle-radius": 8, "circle-color": "#b42318", "circle-stroke-color": "#ffffff", "circle-stroke-width": 2 } });
+  }
   el.dataset.cursorTime = pos ? String(pos.t) : "";
 }
 
@@ -168,9 +182,6 @@ export async function drawRouteMap(el, series, result, { home, map }) {
       }
     }
   }
-  // the time cursor: always the last trace (empty until a time is hovered), restyled in place
-  const t = el.dataset.cursorTime ? Number(el.dataset.cursorTime) : null;
-  traces.push(cursorTrace(home, t === null ? null : positionAt(series, t)));
   const width = el.clientWidth || 600;
   const height = el.clientHeight || 500;
   const margin = { l: 8, r: 8, t: 8, b: 8 };
@@ -188,6 +199,8 @@ export async function drawRouteMap(el, series, result, { home, map }) {
     uirevision: "routemap",
   });
   await draw(el, traces, layout);
+  // a cursor set before this redraw stays where it was
+  if (el.dataset.cursorTime) await setMapCursor(el, series, Number(el.dataset.cursorTime), home);
   el.dataset.mapFitted = "true";
   el.dataset.map = "true";
   el.dataset.scale = bar.label;
