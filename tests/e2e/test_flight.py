@@ -277,8 +277,9 @@ def test_loss_time_slider_moves_the_loss_point(page):
     wait_idle(page)
     t0 = float(page.locator("#loss-time-value").inner_text())
     assert f"loss_time_s={t0:g}" in page.url
-    shapes = page.evaluate("document.getElementById('timeseries').layout.shapes.map(s => s.x0)")
-    assert shapes == [t0]               # the red line follows the loss time
+    # the red line follows the loss time (the other shape is the time cursor, hidden until a hover)
+    shapes = page.evaluate("document.getElementById('timeseries').layout.shapes.filter(s => s.name === 'loss-time').map(s => s.x0)")
+    assert shapes == [t0]
     assert f"t0 = {t0:.0f} s" in page.locator("#rescue-status").inner_text()
     page.click("#loss-reset")
     wait_idle(page)

@@ -133,7 +133,8 @@ def test_clicking_a_moment_moves_the_loss_slider_url_and_result(page):
     assert f"t0 = {shown} s" in page.locator("#rescue-status").inner_text()
     assert json.loads(page.locator("#rescue-status").get_attribute("data-request"))["loss_time_s"] == t
     assert _marker_x(page) == t
-    assert page.evaluate("document.getElementById('timeseries').layout.shapes.map(s => s.x0)") == [pytest.approx(t, abs=0.05)]
+    assert page.evaluate("document.getElementById('timeseries').layout.shapes.filter(s => s.name === 'loss-time')"
+                         ".map(s => s.x0)") == [pytest.approx(t, abs=0.05)]
 
 
 def test_loss_sweep_keeps_room_for_the_plot_at_phone_width(browser, server):

@@ -132,7 +132,7 @@ def test_exports_follow_every_setting_on_screen(page):
 def test_simulation_notes_of_a_log_without_airflow_are_shown(page, realdata):
     server = page.server
     status, body = server.upload(realdata / NO_AIRFLOW_LOG, name="no-airflow.csv")
-    assert status == 201, body
+    assert status in (200, 201), body   # 200: another test stored this log already (issue 12: no copy)
     fid = body["flight"]["id"]
     open_flight(page, fid, FAST)
     request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))

@@ -47,6 +47,9 @@ def _wait(pg, expression: str, arg=None) -> None:
 
 
 def _scroll_to(pg, selector: str) -> None:
+    # the loss-sweep panel above the time series computes when it comes into view and then grows:
+    # let it settle first, so nothing moves under the mouse afterwards
+    open_loss_sweep(pg)
     pg.locator(selector).scroll_into_view_if_needed()
 
 

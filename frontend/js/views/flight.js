@@ -144,7 +144,7 @@ export async function render(root, { id, params, signal }) {
         h("p", { class: "muted", style: "margin:0", id: "flight-facts" }, [
           flight.local_start ? localWhen(flight.local_start, flight.timezone) : "time unknown",
           flight.aircraft, flight.dialect || "unknown dialect", `GNSS ${flight.has_gnss ? "yes" : "no"}`,
-          `airflow ${flight.airflow_source ? `from the ${flight.airflow_source}` : flight.has_airflow ? "yes" : "no"}`,
+          `airflow ${flight.has_airflow ? "yes" : "no"}${flight.airflow_source ? ` (from the ${flight.airflow_source})` : ""}`,
         ].filter(Boolean).join(" · "))),
       h("div", { class: "toolbar", id: "exports", "aria-label": "Export" },
         ...["geojson", "kml"].map((fmt) => {
