@@ -199,3 +199,25 @@ def open_uploaded(pg) -> None:
     if not pg.evaluate("location.hash.startsWith('#/flight/')"):
         pg.click("#duplicate-link")
     pg.wait_for_url("**/#/flight/**")
+
+
+HOVER_ATTEMPTS = 4
+HOVER_WAIT_MS = 5000  # per attempt: a hover that registers paints its cursor in well under 0.1 s
+
+
+def hover_until(pg, x: float, y: float, condition: str, arg=None) -> None:
+    """Move the mouse to page pixel (x, y), approaching from a few pixels away, until the JS
+    ``condition`` holds (polled every 100 ms).
+
+    A single synthetic jump sometimes fires no Plotly hover at all (Plotly throttles its hover
+    checks; about one move in ten in headless Chromium): a real mouse sends many moves, so each
+    attempt sends a short run of them, a pixel lower each time."""
+    for attempt in range(HOVER_ATTEMPTS):
+        pg.mouse.move(x - 6, y + attempt)
+        pg.mouse.move(x, y + attempt, steps=4)
+        try:
+            pg.wait_for_function(condition, arg=arg, polling=100, timeout=HOVER_WAIT_MS)
+            return
+        except Exception:  # playwright's TimeoutError: move again
+            if attempt == HOVER_ATTEMPTS - 1:
+                raise

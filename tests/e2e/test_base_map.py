@@ -15,7 +15,7 @@ import pytest
 
 from tests.conftest import SAMPLES
 from tests.e2e.conftest import TILE_ATTRIBUTION
-from tests.e2e.helpers import ARTEFACTS, check_page, open_flight, open_page
+from tests.e2e.helpers import ARTEFACTS, check_page, hover_until, open_flight, open_page
 
 pytestmark = pytest.mark.e2e
 
@@ -84,8 +84,7 @@ def test_the_route_is_drawn_on_tiles_from_the_local_tile_server(browser, map_ser
         pg.locator("#timeseries").scroll_into_view_if_needed()
         x, y = pg.evaluate("""() => { const el = document.getElementById('timeseries'); const xa = el._fullLayout.xaxis;
             const r = el.getBoundingClientRect(); return [r.left + xa._offset + xa.l2p(150), r.top + el._fullLayout._size.t + 30]; }""")
-        pg.mouse.move(x, y)
-        pg.wait_for_function("() => document.getElementById('route2d').dataset.cursorTime", polling=100)
+        hover_until(pg, x, y, "() => document.getElementById('route2d').dataset.cursorTime")
         marked = pg.evaluate("""() => { const m = document.getElementById('route2d')._fullLayout.map._subplot.map;
             const d = m.getSource('homewind-time-cursor').serialize().data;
             return m.getLayer('homewind-time-cursor') ? (d.features || d.geojson?.features || []).length : -1; }""")

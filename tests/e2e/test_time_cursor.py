@@ -16,7 +16,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import pytest
 
-from tests.e2e.helpers import open_flight, open_loss_sweep, wait_idle
+from tests.e2e.helpers import hover_until, open_flight, open_loss_sweep, wait_idle
 
 pytestmark = pytest.mark.e2e
 
@@ -60,8 +60,7 @@ def test_hovering_the_time_series_marks_the_position_on_the_routes(page):
     series = _series(server, fid)
     _scroll_to(page, "#timeseries")
     x, y = _xy_of_time(page, "timeseries", 120.0)
-    page.mouse.move(x, y)
-    _wait(page, "() => document.getElementById('route2d').dataset.cursorTime")
+    hover_until(page, x, y, "() => document.getElementById('route2d').dataset.cursorTime")
     t = float(page.locator("#route2d").get_attribute("data-cursor-time"))
     assert abs(t - 120.0) < 2.0, t   # the sample under the mouse
     i = _at(series, t)
@@ -71,8 +70,7 @@ def test_hovering_the_time_series_marks_the_position_on_the_routes(page):
     assert mark["yanchor"] == pytest.approx(series["gnss_north"][i], abs=1e-6)
     # a later moment moves it
     x2, _ = _xy_of_time(page, "timeseries", 200.0)
-    page.mouse.move(x2, y)
-    _wait(page, "(t) => Number(document.getElementById('route2d').dataset.cursorTime) > t + 50", t)
+    hover_until(page, x2, y, "(t) => Number(document.getElementById('route2d').dataset.cursorTime) > t + 50", t)
     # the 3D route, opened afterwards, shows the same moment
     _scroll_to(page, "#route-panel")
     page.click("#tab-3d")
@@ -99,8 +97,7 @@ def test_hovering_the_route_marks_the_time_in_the_series_and_the_loss_sweep(page
         """(k) => { const el = document.getElementById('route2d'); const tr = el.data.find(d => d.name === 'GNSS track (truth)');
              const xa = el._fullLayout.xaxis, ya = el._fullLayout.yaxis, r = el.getBoundingClientRect();
              return [r.left + xa._offset + xa.l2p(tr.x[k]), r.top + ya._offset + ya.l2p(tr.y[k])]; }""", k)
-    page.mouse.move(x, y)
-    _wait(page, "() => document.getElementById('timeseries').dataset.cursorTime")
+    hover_until(page, x, y, "() => document.getElementById('timeseries').dataset.cursorTime")
     t = float(page.locator("#timeseries").get_attribute("data-cursor-time"))
     # the moment marked is one where the drone was where the mouse is (within a few metres)
     i = _at(series, t)
