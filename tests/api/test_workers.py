@@ -11,8 +11,8 @@ from __future__ import annotations
 import asyncio
 import os
 import signal
-import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
@@ -47,8 +47,18 @@ def exit_task(library) -> None:
     os._exit(3)
 
 
-def pool(tmp_path: Path, size: int = 1, max_rss_bytes: int = 0) -> WorkerPool:
-    return WorkerPool(size, LibrarySpec(tmp_path, tmp_path / "library.sqlite3", 0), max_rss_bytes)
+@pytest.fixture
+def pool(tmp_path: Path):
+    """Factory: ``pool(size=1, max_rss_bytes=0)`` -> a WorkerPool, shut down after the test."""
+    made: list[WorkerPool] = []
+
+    def make(size: int = 1, max_rss_bytes: int = 0) -> WorkerPool:
+        made.append(WorkerPool(size, LibrarySpec(tmp_path, tmp_path / "library.sqlite3", 0), max_rss_bytes))
+        return made[-1]
+
+    yield make
+    for p in made:
+        p.shutdown()
 
 
 def call(p: WorkerPool, fn, timeout_s: float = 30.0):
@@ -72,64 +82,48 @@ def wait_dead(pid: int, within_s: float) -> bool:
     return not alive(pid)
 
 
-def test_a_worker_that_ignores_the_deadline_is_killed_and_replaced(tmp_path):
-    p = pool(tmp_path)
-    try:
-        first = call(p, pid_task)
-        with pytest.raises(PastDeadline):
-            call(p, spin_task, timeout_s=0.5)
-        assert wait_dead(first, GRACE_S + 5.0), "the spinning worker is still alive"
-        second = call(p, pid_task)
-        assert second != first and p.replaced == 1
-    finally:
-        p.shutdown()
+def test_a_worker_that_ignores_the_deadline_is_killed_and_replaced(pool):
+    p = pool()
+    first = call(p, pid_task)
+    with pytest.raises(PastDeadline):
+        call(p, spin_task, timeout_s=0.5)
+    assert wait_dead(first, GRACE_S + 5.0), "the spinning worker is still alive"
+    second = call(p, pid_task)
+    assert second != first and p.replaced == 1
 
 
-def test_errors_cross_with_their_attributes_and_the_worker_stays(tmp_path):
-    p = pool(tmp_path)
-    try:
-        first = call(p, pid_task)
-        with pytest.raises(ParseError) as info:
-            call(p, parse_error_task)
-        assert (info.value.file, info.value.line, info.value.column) == ("flight.csv", 7, "speed(mph)")
-        assert info.value.to_dict()["line"] == 7
-        assert call(p, pid_task) == first  # an error is an answer, not a reason to replace the worker
-    finally:
-        p.shutdown()
+def test_errors_cross_with_their_attributes_and_the_worker_stays(pool):
+    p = pool()
+    first = call(p, pid_task)
+    with pytest.raises(ParseError) as info:
+        call(p, parse_error_task)
+    assert (info.value.file, info.value.line, info.value.column) == ("flight.csv", 7, "speed(mph)")
+    assert info.value.to_dict()["line"] == 7
+    assert call(p, pid_task) == first  # an error is an answer, not a reason to replace the worker
 
 
-def test_a_worker_that_dies_mid_call_is_named_and_replaced(tmp_path):
-    p = pool(tmp_path)
-    try:
-        first = call(p, pid_task)
-        with pytest.raises(WorkerDied) as info:
-            call(p, exit_task)
-        assert "exited with code 3" in info.value.reason
-        assert call(p, pid_task) != first
-    finally:
-        p.shutdown()
+def test_a_worker_that_dies_mid_call_is_named_and_replaced(pool):
+    p = pool()
+    first = call(p, pid_task)
+    with pytest.raises(WorkerDied) as info:
+        call(p, exit_task)
+    assert "exited with code 3" in info.value.reason
+    assert call(p, pid_task) != first
 
 
-def test_a_worker_above_its_memory_ceiling_is_retired_after_the_call(tmp_path):
-    p = pool(tmp_path, max_rss_bytes=1)  # every worker is above one byte: each call gets a fresh one
-    try:
-        pids = [call(p, pid_task) for _ in range(3)]
-        assert len(set(pids)) == 3 and p.replaced == 3
-        assert all(wait_dead(pid, 5.0) for pid in pids)
-    finally:
-        p.shutdown()
+def test_a_worker_above_its_memory_ceiling_is_retired_after_the_call(pool):
+    p = pool(max_rss_bytes=1)  # every worker is above one byte: each call gets a fresh one
+    pids = [call(p, pid_task) for _ in range(3)]
+    assert len(set(pids)) == 3 and p.replaced == 3
+    assert all(wait_dead(pid, 5.0) for pid in pids)
 
 
-def test_a_worker_killed_while_idle_is_replaced_before_the_next_call(tmp_path):
-    p = pool(tmp_path)
-    try:
-        first = call(p, pid_task)
-        os.kill(first, signal.SIGKILL)
-        assert wait_dead(first, 5.0)
-        assert call(p, pid_task) != first  # no request fails on a worker that was already dead
-    finally:
-        p.shutdown()
-
+def test_a_worker_killed_while_idle_is_replaced_before_the_next_call(pool):
+    p = pool()
+    first = call(p, pid_task)
+    os.kill(first, signal.SIGKILL)
+    assert wait_dead(first, 5.0)
+    assert call(p, pid_task) != first  # no request fails on a worker that was already dead
 
 # -- through a real server ---------------------------------------------------------------------------
 def idle_cpu(server_pid: int) -> float:
@@ -151,19 +145,13 @@ def test_past_the_deadline_a_504_an_idle_cpu_and_others_served(serve):
     fid = survey_id(s.url)
     small = {"preset": "paper", "draws": 1}
     assert httpx.post(f"{s.url}/api/flights/{fid}/rescue", json=small, timeout=30).status_code == 200
-    answers: dict[str, httpx.Response] = {}
-
-    def heavy():
-        answers["heavy"] = httpx.post(f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
-
-    t = threading.Thread(target=heavy)
-    t.start()
-    time.sleep(0.5)
-    other = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={**small, "seed": 7}, timeout=30)
-    t.join()
-    assert other.status_code == 200  # the second worker served it while the first was busy
-    assert answers["heavy"].status_code == 504
-    assert answers["heavy"].json()["error"]["code"] == "analysis_timeout"
+    with ThreadPoolExecutor(1) as ex:
+        heavy = ex.submit(httpx.post, f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
+        time.sleep(0.5)
+        other = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={**small, "seed": 7}, timeout=30)
+        assert other.status_code == 200  # the second worker served it while the first was busy
+        assert heavy.result().status_code == 504
+        assert heavy.result().json()["error"]["code"] == "analysis_timeout"
     assert idle_cpu(s.proc.pid) < IDLE_CPU_S
 
 
@@ -180,24 +168,19 @@ def test_a_client_that_leaves_stops_its_work(serve):
 def test_a_worker_killed_mid_request_gives_a_500_that_says_so(serve):
     s = serve(samples=True)
     fid = survey_id(s.url)
-    answers: dict[str, httpx.Response] = {}
-
-    def heavy():
-        answers["heavy"] = httpx.post(f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
-
-    t = threading.Thread(target=heavy)
-    t.start()
-    time.sleep(1.5)
-    pids = descendants(s.proc.pid)
-    before = {pid: cpu_s([pid]) for pid in pids}
-    time.sleep(0.5)
-    busy = [pid for pid in pids if cpu_s([pid]) - before[pid] > 0.2]  # the worker computing it
-    assert busy, f"no busy worker among {pids}"
-    for pid in busy:
-        os.kill(pid, signal.SIGKILL)
-    t.join()
-    body = answers["heavy"].json()["error"]
-    assert answers["heavy"].status_code == 500 and body["code"] == "worker_died"
+    with ThreadPoolExecutor(1) as ex:
+        heavy = ex.submit(httpx.post, f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
+        time.sleep(1.5)
+        pids = descendants(s.proc.pid)
+        before = {pid: cpu_s([pid]) for pid in pids}
+        time.sleep(0.5)
+        busy = [pid for pid in pids if cpu_s([pid]) - before[pid] > 0.2]  # the worker computing it
+        assert busy, f"no busy worker among {pids}"
+        for pid in busy:
+            os.kill(pid, signal.SIGKILL)
+        answer = heavy.result()
+    body = answer.json()["error"]
+    assert answer.status_code == 500 and body["code"] == "worker_died"
     assert "SIGKILL" in body["message"] and "replaced" in body["message"]
     again = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={"preset": "paper", "draws": 1}, timeout=30)
     assert again.status_code == 200

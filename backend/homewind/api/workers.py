@@ -211,19 +211,22 @@ class WorkerPool:
             self._every.add(worker)
         return worker
 
+    def _start_counted(self) -> _Worker:
+        """Start a worker whose slot the caller has counted in ``_alive``; uncount it if the start fails."""
+        try:
+            return self._start_worker()
+        except BaseException:
+            with self._lock:
+                self._alive -= 1
+            raise
+
     def warm(self) -> None:
         """Start one worker now (blocking): the first request then finds it ready."""
         with self._lock:
             if self._closed or self._alive:
                 return
             self._alive += 1
-        try:
-            worker = self._start_worker()
-        except BaseException:
-            with self._lock:
-                self._alive -= 1
-            raise
-        self._release(worker)
+        self._release(self._start_counted())
 
     async def _acquire(self, deadline: float, key: str | None) -> _Worker:
         while True:
@@ -246,12 +249,7 @@ class WorkerPool:
                 waiter = asyncio.get_running_loop().create_future()
                 self._waiters.append(waiter)
         if start_one:
-            try:
-                return await asyncio.get_running_loop().run_in_executor(None, self._start_worker)
-            except BaseException:
-                with self._lock:
-                    self._alive -= 1
-                raise
+            return await asyncio.get_running_loop().run_in_executor(None, self._start_counted)
         try:
             return await asyncio.wait_for(asyncio.shield(waiter), max(deadline - time.monotonic(), 0.0))
         except (TimeoutError, asyncio.CancelledError) as exc:
@@ -303,12 +301,7 @@ class WorkerPool:
             if wake is not None:
                 self._alive += 1
         if wake is not None:  # someone waits: start its worker rather than let it wait for nothing
-            try:
-                fresh = self._start_worker()
-            except BaseException:
-                with self._lock:
-                    self._alive -= 1
-                raise
+            fresh = self._start_counted()
             wake.get_loop().call_soon_threadsafe(_hand_over, wake, fresh, self)
 
     # -- one call ---------------------------------------------------------------------
