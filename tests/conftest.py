@@ -37,3 +37,13 @@ def test_data() -> Path:
 MINI2_DRIFT_MAX_M = 6.0
 P4P_DRIFT_MAX_M = 4.0
 P4P_DRIFT_PUBLISHED_M = 3.2  # the P4P meets the published figure itself
+
+
+def run_async(coro):
+    """``asyncio.run(coro)`` on a thread of its own: Playwright's sync API (tests/e2e) leaves an event loop
+    running on the main thread, where ``asyncio.run`` refuses to start another."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as ex:
+        return ex.submit(asyncio.run, coro).result()

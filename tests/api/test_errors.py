@@ -7,7 +7,7 @@ import json
 import pytest
 
 from tests.api.conftest import sample_file, sample_ids
-from tests.conftest import SAMPLES
+from tests.conftest import SAMPLES, run_async
 
 FAST = {"preset": "paper", "draws": 1, "methods": ["replay"]}
 TOKEN = "s3cret-token"
@@ -288,7 +288,6 @@ def test_a_run_too_long_for_its_step_is_refused_naming_dt_s(lib_client):
 
 def test_a_timed_out_analysis_stops_computing():
     """The runner's deadline reaches the worker thread: the analysis stops at its next check."""
-    import asyncio
     import threading
 
     from homewind.api.errors import AnalysisTimeout
@@ -310,7 +309,7 @@ def test_a_timed_out_analysis_stops_computing():
     # processes are killed instead: tests/api/test_workers.py)
     runner = AnalysisRunner(None, workers=1, timeout_s=0.05, isolation="thread")
     with pytest.raises(AnalysisTimeout):
-        asyncio.run(runner.run(endless))
+        run_async(runner.run(endless))
     # generous wait (the loop checks every 5 ms): it is the stopping that is tested, not its speed
     assert stopped.wait(timeout=30.0)
     runner.shutdown()

@@ -17,7 +17,7 @@ from homewind import __version__
 from homewind.api.app import PLOTLY_JS
 from homewind.core.geo import latlon_to_north_east
 from tests.api.conftest import sample_file, sample_ids
-from tests.conftest import REPO
+from tests.conftest import REPO, run_async
 
 # One draw of the deterministic "paper" preset keeps each analysis well under a second.
 FAST = {"preset": "paper", "draws": 1, "seed": 7}
@@ -313,7 +313,7 @@ def test_identical_requests_in_flight_share_one_computation(make_client, sample_
         async with httpx.AsyncClient(transport=transport, base_url="http://t") as ac:
             return await asyncio.gather(*(ac.post(f"/api/flights/{fid}/rescue", json=req) for _ in range(8)))
 
-    answers = asyncio.run(burst())
+    answers = run_async(burst())
     assert {r.status_code for r in answers} == {200}
     how = sorted(r.headers["x-homewind-cache"] for r in answers)
     assert how.count("miss") == 1 and set(how) <= {"miss", "shared", "hit"}

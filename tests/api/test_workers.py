@@ -8,7 +8,6 @@ a worker killed mid-call gives a 500 that says so, and the next request is serve
 
 from __future__ import annotations
 
-import asyncio
 import os
 import signal
 import time
@@ -21,6 +20,7 @@ import pytest
 from homewind.api.workers import GRACE_S, LibrarySpec, PastDeadline, WorkerDied, WorkerPool
 from homewind.errors import ParseError
 from tests.api.procs import cpu_s, descendants
+from tests.conftest import run_async
 
 # [s] of CPU the server's processes may use over IDLE_WINDOW_S once idle (event loop, health): a
 # busy core would use the whole window
@@ -62,14 +62,14 @@ def pool(tmp_path: Path):
 
 
 def call(p: WorkerPool, fn, timeout_s: float = 30.0):
-    return asyncio.run(p.call(fn, (), deadline=time.monotonic() + timeout_s, max_element_steps=None))
+    return run_async(p.call(fn, (), deadline=time.monotonic() + timeout_s, max_element_steps=None))
 
 
 def alive(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/stat") as f:
             return f.read().split(") ")[1].split()[0] != "Z"
-    except FileNotFoundError:
+    except OSError:  # gone (FileNotFoundError, or ESRCH while reading)
         return False
 
 

@@ -89,8 +89,9 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def _flight_meta(flight: Flight) -> dict:
-    """The non-array fields of a Flight as JSON-ready values."""
+def _flight_meta(flight: Flight, place: dict | None = None) -> dict:
+    """The non-array fields of a Flight as JSON-ready values; ``place``: its :func:`place_and_time`
+    when the caller has it (an upload's worker computes it), else it is computed here."""
     return {
         "dialect": flight.dialect,
         "source": flight.source,
@@ -100,7 +101,7 @@ def _flight_meta(flight: Flight) -> dict:
         "aircraft": flight.aircraft,
         "attitude_columns": list(flight.attitude_columns),
         "record_version": flight.record_version,
-        **place_and_time(flight),  # home point and its time zone (api/localtime.py)
+        **(place if place is not None else place_and_time(flight)),  # home point and time zone (api/localtime.py)
     }
 
 
@@ -273,11 +274,13 @@ class Library:
         keep_originals: bool = True,
         location_stripped: bool = False,
         sample: bool = False,
+        place: dict | None = None,
     ) -> dict:
         """Store one flight atomically and return its row.
 
         ``inputs`` maps "log" (required) and "anemometer" (optional) to the uploaded bytes;
-        their sha256 are recorded always, the bytes only when ``keep_originals``.
+        their sha256 are recorded always, the bytes only when ``keep_originals``. ``place``: the
+        flight's :func:`~homewind.api.localtime.place_and_time`, when the caller computed it.
         """
         shas = {role: hashlib.sha256(data).hexdigest() for role, data in inputs.items()}
         flight_id = secrets.token_hex(6)
@@ -305,7 +308,7 @@ class Library:
             int(sample),
             int(keep_originals),
             json.dumps(load_params),
-            json.dumps(_flight_meta(flight)),
+            json.dumps(_flight_meta(flight, place)),
             json.dumps(summary),
         )
         with self._write_lock:

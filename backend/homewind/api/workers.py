@@ -135,6 +135,8 @@ class _Worker:
         self.conn = parent
         self.recent: OrderedDict[str, None] = OrderedDict()
         self.calls = 0
+        self._kill_lock = threading.Lock()
+        self._killed = False
 
     def exchange(self, message: tuple):
         """Send one task and block until its reply (EOFError when the process died). Runs on a thread."""
@@ -164,10 +166,18 @@ class _Worker:
         return f"it exited with code {code}"
 
     def kill(self) -> None:
+        """Kill the process and close its pipe, once: a shutdown and a failed call may both get here."""
+        with self._kill_lock:
+            if self._killed:
+                return
+            self._killed = True
         if self.process.is_alive():
             self.process.kill()
         self.process.join(timeout=5.0)
-        self.conn.close()
+        try:
+            self.conn.close()
+        except OSError:  # the reading thread's end already gone
+            pass
 
     def retire(self) -> None:
         """Ask an idle worker to exit; kill it if it does not."""

@@ -11,6 +11,7 @@ from starlette.concurrency import run_in_threadpool
 from homewind.api.cache import ResultCache
 from homewind.api.downsample import track_indices
 from homewind.api.jsonable import NumericJSONResponse, RenderedJSON, dumps
+from homewind.api.localtime import place_and_time
 from homewind.api.models import FlightList, FlightWithSummary, Series
 from homewind.api.openapi import bearer
 from homewind.api.runner import disconnected
@@ -63,14 +64,15 @@ ANALYZE_BODY["requestBody"]["content"]["multipart/form-data"]["schema"]["propert
     "type": "string", "description": 'the rescue request as JSON text, e.g. {"preset": "paper", "draws": 1}'}
 
 
-def ingest(lib: Library, form: UploadForm) -> tuple[Flight, dict]:
-    """Parse an upload and summarise it; strip the location when asked: the task a worker runs."""
+def ingest(lib: Library, form: UploadForm) -> tuple[Flight, dict, dict]:
+    """Parse an upload, summarise it, strip the location when asked, and find its home point and time
+    zone (the zone finder lives in the workers, loaded once by their forkserver): the task a worker runs."""
     flight = load_upload(form)
     # summarised before stripping: the figures are the same, and the checks may want lat/lon
     summary = analyze_summary(flight)
     if form.strip_location:
         flight = strip_location(flight)
-    return flight, summary
+    return flight, summary, place_and_time(flight)
 
 
 @router.post(
@@ -105,8 +107,8 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
         summary = await run_in_threadpool(state.library.get_summary, existing["id"])
         return NumericJSONResponse({"flight": existing, "summary": summary, "duplicate": True}, status_code=200,
                                    headers={"Location": f"/api/flights/{existing['id']}"})
-    flight, summary = await state.runner.run(ingest, form, what="parsing the upload", gone=disconnected(request),
-                                             hint="send a smaller file")
+    flight, summary, place = await state.runner.run(ingest, form, what="parsing the upload",
+                                                    gone=disconnected(request), hint="send a smaller file")
     row = await run_in_threadpool(
         state.library.add_flight,
         flight,
@@ -116,6 +118,7 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
         load_params=form.load_params(),
         keep_originals=not form.strip_location,
         location_stripped=form.strip_location,
+        place=place,
     )
     return NumericJSONResponse({"flight": row, "summary": summary}, status_code=201,
                                headers={"Location": f"/api/flights/{row['id']}"})
