@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from homewind.core.losssweep import DEFAULT_INSTANTS
 from homewind.core.method_ids import METHODS
-from homewind.core.sweep import parse_grid
+from homewind.core.sweep import ALPHA_GRID, BETA_GRID, parse_grid
 from homewind.errors import HomewindError
 from homewind.service.defaults import DEFAULTS
 
@@ -27,8 +27,8 @@ def elements(kind: str, req: dict) -> int:
     try:
         draws = int(req.get("draws") or DEFAULTS["draws"])
         if kind == "sweep":
-            cells = (parse_grid(req.get("alphas"), "alphas", (0.0, 1.0, 0.05)).size
-                     * parse_grid(req.get("betas"), "betas", (0.0, 0.5, 0.05)).size)
+            cells = (parse_grid(req.get("alphas"), "alphas", ALPHA_GRID).size
+                     * parse_grid(req.get("betas"), "betas", BETA_GRID).size)
             return draws * cells
         methods = len(req.get("methods") or METHODS)
         if kind == "loss-sweep":

@@ -134,7 +134,6 @@ class _Worker:
         child.close()
         self.conn = parent
         self.recent: OrderedDict[str, None] = OrderedDict()
-        self.calls = 0
         self._kill_lock = threading.Lock()
         self._killed = False
 
@@ -391,7 +390,6 @@ class WorkerPool:
         except BaseException:  # the reply arrived but could not be unpickled here: the worker is fine
             self._release(worker)
             raise
-        worker.calls += 1
         worker.remember(key)
         rss = rest[-1]
         if self.max_rss_bytes and rss > self.max_rss_bytes:
@@ -413,11 +411,6 @@ class WorkerPool:
             self._discard(worker)
         else:
             self._release(worker)
-
-    def pids(self) -> list[int]:
-        """Process ids of the idle workers (tests and health read them)."""
-        with self._lock:
-            return [w.process.pid for w in self._idle]
 
     def shutdown(self) -> None:
         """Stop every worker: idle ones exit, busy ones are killed (the server is going away)."""

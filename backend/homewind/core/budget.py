@@ -30,10 +30,14 @@ MAX_RUN_STEPS = 1_000_000
 _local = threading.local()
 
 
+class StepLimit(RequestError):
+    """One run would pass :data:`MAX_RUN_STEPS` (422, field ``dt_s``): the request's step, not one moment, is wrong."""
+
+
 def check_steps(steps: int, what: str) -> None:
-    """``RequestError(field="dt_s")`` (422) when one run of ``steps`` would pass :data:`MAX_RUN_STEPS`."""
+    """:class:`StepLimit` when one run of ``steps`` would pass :data:`MAX_RUN_STEPS`."""
     if steps > MAX_RUN_STEPS:
-        raise RequestError(f"{what} would take {steps:.3g} steps of dt_s, more than the {MAX_RUN_STEPS:.0e} any one "
+        raise StepLimit(f"{what} would take {steps:.3g} steps of dt_s, more than the {MAX_RUN_STEPS:.0e} any one "
                            "run is simulated for: ask for a longer dt_s or a shorter t_max_s", field="dt_s")
 
 

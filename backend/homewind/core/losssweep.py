@@ -90,9 +90,9 @@ def sweep_instants(flight: Flight, methods: Sequence[str], params: MethodParams,
         try:
             prep = prepare_uncached(flight, preset, overrides, loss_time_s=float(t0),
                                     wind_window_s=params.wind_window_s, resolved=resolved)
+        except budget.StepLimit:  # the request's step is wrong, not this moment: say it, not "no moment"
+            raise
         except HomewindError as exc:
-            if getattr(exc, "field", None) == "dt_s":  # the step is wrong for every moment, not this one
-                raise
             out.append(Instant(float(t0), None, error=exc))
             continue
         inst = Instant(float(t0), prep)

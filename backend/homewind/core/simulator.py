@@ -155,11 +155,15 @@ def believed_start(ctx: ReturnContext, noise: Noise) -> np.ndarray:
     return np.tile(ctx.believed, (noise.draws, 1))
 
 
+def horizon(ctx: ReturnContext, retrace: bool) -> int:
+    """Steps one element may fly at ``ctx``: a retrace the forward steps, a straight-line return T_max/Δt + glide."""
+    return ctx.rec.steps if retrace else ctx.steps_straight
+
+
 def work(jobs: Sequence[Job], draws: int) -> int:
     """Element-steps [1] flying ``jobs`` on ``draws`` draws costs at most: each element (job × draw ×
-    cell) for its whole horizon (a retrace the forward steps, a straight-line return T_max/Δt + glide)."""
-    return int(sum(job.repeat * draws * (job.ctx.rec.steps if job.policy.retrace else job.ctx.steps_straight)
-                   for job in jobs))
+    cell) for its whole :func:`horizon`."""
+    return int(sum(job.repeat * draws * horizon(job.ctx, job.policy.retrace) for job in jobs))
 
 
 def engine_for(element_steps: int, engine: str = "auto"):

@@ -20,11 +20,13 @@ import numpy as np
 from homewind.core import budget
 from homewind.core.methods import WeightedProportion
 from homewind.core.plan import MethodParams, Prepared
-from homewind.core.simulator import simulate
+from homewind.core.simulator import horizon, simulate
 from homewind.errors import RequestError
 
 PAPER_SETTINGS = ((1.0, 0.0), (0.95, 0.05), (0.90, 0.10), (0.85, 0.15))
 MAX_GRID = 2000  # grid cells
+ALPHA_GRID = (0.0, 1.0, 0.05)  # the default α values (lo, hi, step): 21
+BETA_GRID = (0.0, 0.5, 0.05)  # the default β values: 11
 MAX_BATCH = 100_000  # batch elements (cells × draws) per simulator run in the non-linear case
 
 
@@ -93,8 +95,7 @@ def landing_grid(prep: Prepared, params: MethodParams, alpha: np.ndarray, beta: 
             return s + alpha[:, None, None] * a + beta[:, None, None] * b, "linear"
     per_run = max(1, MAX_BATCH // draws)
     # the whole grid is charged before its first batch flies: refused at once, not after minutes
-    # (wpm retraces: each element's horizon is the forward steps)
-    budget.charge(alpha.size * draws * prep.ctx.rec.steps)
+    budget.charge(alpha.size * draws * horizon(prep.ctx, WeightedProportion.retrace))
     parts = [_landings(prep, params, alpha[i:i + per_run], beta[i:i + per_run], draws, seed, charged=True)[0]
              for i in range(0, alpha.size, per_run)]
     return np.concatenate(parts), "batch"

@@ -28,7 +28,7 @@ from homewind.core.evaluate import evaluate_settings
 from homewind.core.methods import METHODS
 from homewind.core.plan import MethodParams, MethodRun, Prepared, prepare, run_methods
 from homewind.core.scenario import PRESETS, resolve_scenario
-from homewind.core.sweep import parse_grid, sweep_wpm
+from homewind.core.sweep import ALPHA_GRID, BETA_GRID, parse_grid, sweep_wpm
 from homewind.errors import RequestError
 from homewind.flight import Flight
 from homewind.service.defaults import (  # noqa: F401  (re-exported: the public names of the service)
@@ -283,8 +283,8 @@ def run_rescue(flight: Flight, request: dict, library: Sequence[Flight] = ()) ->
 def run_sweep(flight: Flight, request: dict) -> dict:
     """The ``wpm`` α/β sweep (DESIGN §8); ``alphas``/``betas`` as in :func:`~homewind.core.sweep.parse_grid`."""
     req = parse_request(request, extra=SWEEP_KEYS)
-    alphas = parse_grid(req["alphas"], "alphas", (0.0, 1.0, 0.05))
-    betas = parse_grid(req["betas"], "betas", (0.0, 0.5, 0.05))
+    alphas = parse_grid(req["alphas"], "alphas", ALPHA_GRID)
+    betas = parse_grid(req["betas"], "betas", BETA_GRID)
     prep = _prepare(flight, req)
     out = sweep_wpm(prep, method_params(req), alphas, betas, draws=req["draws"], seed=req["seed"])
     out["scenario"] = scenario_block(prep, req)
