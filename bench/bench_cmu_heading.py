@@ -25,6 +25,11 @@ on every steady leg, IQR ±2°), so on a leg the body frame is tied to the track
 4. The wind change after a loss instant (mean of the next 40 s against the 30 s estimate at t0,
    every 5 s of cruise) and between consecutive flights of the same day (≤ 60 min apart), for the
    anemometer and for the attitude.
+5. When the wind moves: on a 1 s grid above 15 m, the change of the mean wind from the 10 s
+   before to the 10 s after a moment (5 s either side skipped), across a turn (the yaw turns more
+   than 60° in 10 s) and at a constant heading (under 20° in every 10 s of the 30 s), the latter
+   split by the largest vertical speed in the 30 s: level (≤ 0.5 m/s) or climbing/descending
+   (> 1.5 m/s). A real wind knows neither the drone's turns nor its climbs.
 
 Not part of the test suite (about a minute); run: ``python bench/bench_cmu_heading.py``.
 """
@@ -315,7 +320,64 @@ def main() -> int:
     pairs = np.array(pairs)
     print(f"  consecutive flights of the same day (<= 60 min apart, {len(pairs)} pairs): |Δ mean wind| median "
           f"anemometer {np.median(pairs[:, 0]):.2f}, attitude {np.median(pairs[:, 1]):.2f} m/s")
+    jumps()
     return 0
+
+
+TURN_DEG, STEADY_DEG = 60.0, 20.0  # [deg in 10 s] a turn; a constant heading
+LEVEL_MS, VERTICAL_MS = 0.5, 1.5  # [m/s] largest |v_up| over the 30 s: level / climbing or descending
+JUMP_MIN_HEIGHT_M = 15.0  # [m] above the ground effect and the take-off
+
+
+def _grid_wind(fl, grid: np.ndarray, k: float) -> np.ndarray:
+    """v + k·a of ``fl`` on ``grid`` [s] (north + i·east, m/s), interpolated over its valid airflow."""
+    ok = fl.airflow_valid
+    return (np.interp(grid, fl.t[ok], fl.v_north[ok] + k * fl.airflow_north[ok])
+            + 1j * np.interp(grid, fl.t[ok], fl.v_east[ok] + k * fl.airflow_east[ok]))
+
+
+def _jump(w: np.ndarray, c: int) -> float:
+    """|mean of w over [c + 5, c + 15) − its mean over [c − 15, c − 5)| on a 1 s grid."""
+    return abs(w[c + 5:c + 15].mean() - w[c - 15:c - 5].mean())
+
+
+def jumps() -> None:
+    """Section 5 of the module docstring (read with ``airflow="attitude"`` beside the anemometer)."""
+    from homewind.service.flights import load_flight_files
+
+    print("\n5. when the wind moves: |Δ mean wind| from the 10 s before to the 10 s after a moment [m/s]")
+    rows = {"turn": [], "level": [], "vertical": []}
+    for p in sorted(CMU.glob("flight_*.csv"), key=lambda p: int(re.findall(r"\d+", p.name)[-1])):
+        f = read_flight_log(p, mapping="cmu-m100")
+        if not f.has_attitude:
+            continue
+        g = load_flight_files(p, mapping="cmu-m100", airflow="attitude")
+        grid = np.arange(f.t[0], f.t[-1], 1.0)
+        w_ane, w_att = _grid_wind(f, grid, checks.calibration_k(f)), _grid_wind(g, grid, 1.0)
+        h = np.interp(grid, f.t, f.height)
+        up = np.abs(np.interp(grid, f.t, f.v_up))
+        yaw = np.degrees(np.interp(grid, f.t, np.unwrap(np.radians(f.yaw))))
+        turn10 = np.abs(yaw[10:] - yaw[:-10])  # turn10[i]: how far the yaw turned over [i, i + 10] s
+        c = 15
+        while c < grid.size - 15:
+            if h[c] > JUMP_MIN_HEIGHT_M and turn10[c - 5] > TURN_DEG:
+                rows["turn"].append((_jump(w_ane, c), _jump(w_att, c)))
+                c += 30  # one moment per turn
+            else:
+                c += 1
+        for c in range(15, grid.size - 15, 5):
+            if h[c] <= JUMP_MIN_HEIGHT_M or max(turn10[c - 15], turn10[c - 5], turn10[c + 4]) >= STEADY_DEG:
+                continue
+            vmax = up[c - 15:c + 15].max()
+            kind = "level" if vmax <= LEVEL_MS else "vertical" if vmax > VERTICAL_MS else None
+            if kind:
+                rows[kind].append((_jump(w_ane, c), _jump(w_att, c)))
+    for kind, label in (("turn", "across a turn"), ("level", "constant heading, level"),
+                        ("vertical", "constant heading, climbing or descending")):
+        x = np.array(rows[kind])
+        print(f"  {label:<42} {len(x):>4} moments: anemometer median {np.median(x[:, 0]):.2f} "
+              f"(p90 {np.percentile(x[:, 0], 90):.2f}), attitude {np.median(x[:, 1]):.2f} "
+              f"(p90 {np.percentile(x[:, 1], 90):.2f})")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,9 @@ anemometer read as airflow by the ``cmu-m100`` mapping preset), ``physical`` pre
 trained leave-one-flight-out on the other flights; then the M600 Pro + TriSonica log alone.
 Prints the pooled table per method (median and p90 of e/D over flights × instants, median
 landing error, share of instants within 20 m), the CMU figures split by the altitude the
-flight was planned at (``parameters.csv``), and the wall time. Not part of the test suite
+flight was planned at (``parameters.csv``), and the wall time; then the same fleet read with
+``airflow="attitude"`` (the wind from the attitude in place of the FT205, both as the drone's
+sensor and as the recorded truth: the README's "CMU leg-to-leg wind shift" says why). Not part of the test suite
 (it takes about a minute); run by hand or by ``make bench``.
 
 Then the same CMU evaluation on ``dask.distributed`` (``service.fleet``): a LocalCluster of 1 and
@@ -27,7 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
+from homewind.errors import HomewindError
 from homewind.ingest import read_flight_log
+from homewind.service.flights import load_flight_files
 from homewind.service.rescue import run_evaluate
 
 REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata"
@@ -65,10 +69,36 @@ def main() -> int:
     t = time.perf_counter()
     out = run_evaluate(flights, req)
     t_eval = time.perf_counter() - t
+    fleet_table(out, f"CMU Matrice 100 (FT205 anemometer), {len(flights)} flights", args)
+    print(f"  time: read {t_read:.1f} s, evaluate {t_eval:.1f} s (in-process, the kernel on every core)")
+    t = time.perf_counter()
+    attitude = []
+    for p in paths:
+        try:
+            attitude.append((p.name, load_flight_files(p, mapping="cmu-m100", airflow="attitude")))
+        except HomewindError as exc:
+            print(f"  {p.name}: not read with airflow=attitude: {exc}")
+    att = run_evaluate(attitude, req)
+    fleet_table(att, f"CMU Matrice 100 read with airflow=attitude (the wind from the attitude), "
+                                    f"{len(attitude)} flights", args)
+    print(f"  time: {time.perf_counter() - t:.1f} s")
+    if not args.no_dask:
+        dask_scaling(paths, req, out)
+    if M600.is_file():
+        m600 = read_flight_log(M600, mapping="nmt-m600p")
+        t = time.perf_counter()
+        one = run_evaluate([("m600", m600)], {**req, "lasso_train": "self"})
+        print(table(one["pooled"], f"M600 Pro + TriSonica, 1 flight, preset {args.preset}, {args.instants} loss "
+                                   f"instants x {args.draws} draws (LASSO trained on its own forward phase)"))
+        print(f"  time: {time.perf_counter() - t:.1f} s")
+    return 0
+
+
+def fleet_table(out: dict, title: str, args: argparse.Namespace) -> None:
+    """The pooled table, the skipped flights and the split by planned altitude of one CMU evaluation."""
     skipped = [f for f in out["flights"] if "error" in f]
-    print(table(out["pooled"], f"CMU Matrice 100, {len(flights)} flights ({len(skipped)} skipped: "
-                               f"{', '.join(f['flight'] for f in skipped) or 'none'}), preset {args.preset}, "
-                               f"{args.instants} loss instants x {args.draws} draws"))
+    print(table(out["pooled"], f"{title} ({len(skipped)} skipped: {', '.join(f['flight'] for f in skipped) or 'none'}), "
+                               f"preset {args.preset}, {args.instants} loss instants x {args.draws} draws"))
     for f in skipped:
         print(f"  skipped {f['flight']}: {f['error']['message']}")
     planned = {int(r["flight"]): r["altitude"] for r in csv.DictReader(open(CMU / "parameters.csv"))}
@@ -85,35 +115,29 @@ def main() -> int:
         rows = by_alt[alt]
         print("  " + f"{alt:>12} {len(rows):>7} "
               + " ".join(f"{np.median([r[m] for r in rows]):>10.3f}" for m in methods))
-    print(f"  time: read {t_read:.1f} s, evaluate {t_eval:.1f} s (in-process, the kernel on every core)")
-    if not args.no_dask:
-        from homewind.service.fleet import FlightSpec, client_for, evaluate_paths
 
-        specs = [FlightSpec(p.name, str(p), mapping="cmu-m100") for p in paths]
-        times = {}
-        for n in (1, 2):
-            client = client_for(f"local:{n}")
-            try:
-                evaluate_paths(specs[:2], {**req, "loss_sweep": 2, "draws": 2}, client=client)  # warm the workers
-                t = time.perf_counter()
-                fleet = evaluate_paths(specs, req, client=client)
-                times[n] = time.perf_counter() - t
-            finally:
-                cluster = client.cluster
-                client.close()
-                cluster.close()
-            same = fleet["pooled"] == out["pooled"]
-            print(f"  dask LocalCluster of {n} worker process{'es' if n > 1 else ''}: {times[n]:.1f} s "
-                  f"(same pooled numbers as in-process: {same})")
-        print(f"  scaling 2 vs 1 worker: {times[1] / times[2]:.2f}x (goal >= 1.7)")
-    if M600.is_file():
-        m600 = read_flight_log(M600, mapping="nmt-m600p")
-        t = time.perf_counter()
-        one = run_evaluate([("m600", m600)], {**req, "lasso_train": "self"})
-        print(table(one["pooled"], f"M600 Pro + TriSonica, 1 flight, preset {args.preset}, {args.instants} loss "
-                                   f"instants x {args.draws} draws (LASSO trained on its own forward phase)"))
-        print(f"  time: {time.perf_counter() - t:.1f} s")
-    return 0
+
+def dask_scaling(paths: list[Path], req: dict, out: dict) -> None:
+    """The same evaluation on a LocalCluster of 1 and of 2 worker processes: time, ratio, same numbers."""
+    from homewind.service.fleet import FlightSpec, client_for, evaluate_paths
+
+    specs = [FlightSpec(p.name, str(p), mapping="cmu-m100") for p in paths]
+    times = {}
+    for n in (1, 2):
+        client = client_for(f"local:{n}")
+        try:
+            evaluate_paths(specs[:2], {**req, "loss_sweep": 2, "draws": 2}, client=client)  # warm the workers
+            t = time.perf_counter()
+            fleet = evaluate_paths(specs, req, client=client)
+            times[n] = time.perf_counter() - t
+        finally:
+            cluster = client.cluster
+            client.close()
+            cluster.close()
+        same = fleet["pooled"] == out["pooled"]
+        print(f"  dask LocalCluster of {n} worker process{'es' if n > 1 else ''}: {times[n]:.1f} s "
+              f"(same pooled numbers as in-process: {same})")
+    print(f"  scaling 2 vs 1 worker: {times[1] / times[2]:.2f}x (goal >= 1.7)")
 
 
 if __name__ == "__main__":

@@ -204,3 +204,22 @@ def test_evaluate_on_a_cluster_refuses_a_bad_scheduler_and_a_missing_file(capsys
     assert code == 2 and "scheduler" in err
     code, _, err = _run(capsys, ["evaluate", log, "/nowhere/flight.csv", "--scheduler", "local:1"])
     assert code == 2 and "/nowhere/flight.csv" in err
+
+
+def test_airflow_attitude_from_the_cli_and_its_bundle_replays(capsys, tmp_path, realdata):
+    """``--airflow attitude``: the CMU flight flies on the wind from its attitude, and the bundle says so."""
+    log = str(realdata / "cmu-m100-energy" / "flight_6.csv")
+    argv = ["rescue", log, "--mapping", "cmu-m100", "--draws", "5", "--method", "flow", "triangle", "--json"]
+    code, auto, err = _run(capsys, argv)
+    assert code == 0, err
+    bundle = tmp_path / "att.json"
+    code, att, err = _run(capsys, [*argv, "--airflow", "attitude", "--bundle", str(bundle)])
+    assert code == 0, err
+    auto, att = json.loads(auto), json.loads(att)
+    assert att["scenario"]["wind_source"] == "recorded" == auto["scenario"]["wind_source"]
+    assert att["results"][0]["landing_error_m"]["median"] != auto["results"][0]["landing_error_m"]["median"]
+    assert json.loads(bundle.read_text())["inputs"][0]["load_params"]["airflow"] == "attitude"
+    code, out, err = _run(capsys, ["replay", str(bundle), log])
+    assert code == 0, err + out
+    code, _, err = _run(capsys, ["rescue", *STEADY, "--airflow", "none"])
+    assert code == 2 and err.startswith("airflow:")

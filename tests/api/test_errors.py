@@ -174,6 +174,7 @@ def test_bad_sample_inputs_name_file_line_column(lib_client, bad):
     ("data", "field"),
     [
         ({"orientuv": "sideways"}, "orientuv"),
+        ({"airflow": "sonic"}, "airflow"),
         ({"clock_offset_s": "soon"}, "clock_offset_s"),
         ({"clock_offset_s": "nan"}, "clock_offset_s"),
         ({"strip_location": "maybe"}, "strip_location"),

@@ -72,6 +72,27 @@ def test_another_reading_of_the_same_files_is_a_new_flight(lib_client):
         assert lib_client.delete(f"/api/flights/{fid}").status_code == 204
 
 
+def test_the_airflow_option_is_a_reading_of_its_own(lib_client, realdata):
+    """``airflow=attitude`` stores the wind from the attitude; the default (sent or not) is one reading."""
+    log = (realdata / "cmu-m100-energy" / "flight_6.csv").read_bytes()
+    files = {"log": ("flight_6.csv", log)}
+    att = lib_client.post("/api/flights", files=files, data={"mapping": "cmu-m100", "airflow": "attitude"})
+    assert att.status_code == 201, att.text
+    assert att.json()["summary"]["airflow"]["source"] == "attitude"
+    assert att.json()["flight"]["airflow_source"] == "attitude"
+    auto = lib_client.post("/api/flights", files=files, data={"mapping": "cmu-m100", "airflow": "auto"})
+    assert auto.status_code == 201, auto.text   # another reading of the same bytes: a new flight
+    assert auto.json()["summary"]["airflow"]["source"] == "anemometer"
+    again = lib_client.post("/api/flights", files=files, data={"mapping": "cmu-m100"})
+    assert again.status_code == 200 and again.json()["flight"]["id"] == auto.json()["flight"]["id"]
+    # the anemometer of a TriSonica file cannot be set aside: it would be uploaded for nothing
+    r = lib_client.post("/api/flights", data={"airflow": "none"},
+                        files={"log": ("s.csv", sample_file("steady")), "anemometer": ("a.txt", sample_file("steady", "anemometer"))})
+    assert r.status_code == 422 and r.json()["error"]["field"] == "airflow"
+    for fid in (att.json()["flight"]["id"], auto.json()["flight"]["id"]):
+        assert lib_client.delete(f"/api/flights/{fid}").status_code == 204
+
+
 def test_the_upload_documents_both_answers(lib_client):
     op = lib_client.get("/openapi.json").json()["paths"]["/api/flights"]["post"]
     assert {"200", "201"} <= set(op["responses"])

@@ -151,3 +151,30 @@ def test_drop_a_file_on_the_drop_zone(page):
     page.wait_for_url("**/#/flight/**")
     wait_ready(page, "flight")
     assert page.locator("#flight-name").inner_text() == "dropped.csv"
+
+
+def test_airflow_choice_reaches_the_server_and_its_refusal_points_at_it(page, realdata):
+    """The upload form's Airflow menu: the wind from the attitude for a CMU flight that carries an anemometer."""
+    server = page.server
+    page.goto(server.base + "/#/library")
+    wait_ready(page, "library")
+    # a TriSonica file cannot be set aside: the refusal names the menu
+    page.watch.allow_console("status of 422")
+    page.set_input_files("#log-file", str(SAMPLES / "steady" / "flight.csv"))
+    page.set_input_files("#anemometer-file", str(SAMPLES / "steady" / "anemometer.txt"))
+    page.select_option("#airflow", "none")
+    page.click("#upload-button")
+    page.wait_for_selector("#upload-error [data-testid=error-message]")
+    assert "airflow" in page.locator("#upload-error").inner_text()
+    assert page.locator("#airflow").get_attribute("aria-invalid") == "true"
+    page.click("#anemometer-file-clear")
+    page.set_input_files("#log-file", str(realdata / "cmu-m100-energy" / "flight_16.csv"))
+    page.select_option("#mapping", "cmu-m100")
+    page.select_option("#airflow", "attitude")
+    assert page.locator("#airflow").get_attribute("aria-invalid") is None   # a new choice clears the mark
+    page.click("#upload-button")
+    open_uploaded(page)
+    wait_ready(page, "flight")
+    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
+    assert row["airflow_source"] == "attitude"

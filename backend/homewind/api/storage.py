@@ -113,6 +113,8 @@ def reading_key(load_params: dict, has_anemometer: bool, location_stripped: bool
     same file with the form's defaults). ``strip_location`` changes what is stored, so it counts.
     """
     opts = {k: v for k, v in load_params.items() if k not in _LABEL_PARAMS and v is not None}
+    if opts.get("airflow") == "auto":  # the default airflow option counts as absent
+        opts.pop("airflow")
     for key, default in _ANEMOMETER_DEFAULTS.items():
         if not has_anemometer or opts.get(key) == default:
             opts.pop(key, None)

@@ -16,6 +16,7 @@ from starlette.datastructures import UploadFile
 from starlette.requests import Request
 
 from homewind.errors import LimitExceeded, RequestError
+from homewind.service.defaults import AIRFLOW_CHOICES
 from homewind.service.flights import load_flight, parse_start_utc
 
 FILE_FIELDS = ("log", "anemometer")
@@ -24,6 +25,7 @@ TEXT_FIELDS = (
     "mapping",
     "clock_offset_s",
     "orientuv",
+    "airflow",
     "strip_location",
     "anemometer_order",
     "anemometer_rate_hz",
@@ -137,6 +139,11 @@ async def read_upload(request: Request, *, max_rows: int) -> UploadForm:
         if orientuv not in ORIENTUV:
             raise RequestError(f"expected one of {', '.join(ORIENTUV)}, got {orientuv[:20]!r}", field="orientuv")
         options["orientuv"] = orientuv
+        airflow = str(form.get("airflow") or "auto").strip().lower()
+        if airflow not in AIRFLOW_CHOICES:
+            raise RequestError(f"expected one of {', '.join(AIRFLOW_CHOICES)}, got {airflow[:20]!r}", field="airflow")
+        if airflow != "auto":  # at its default it is left out, so the stored options read as before
+            options["airflow"] = airflow
         if form.get("anemometer_order"):
             order = _json_or_text(str(form["anemometer_order"]), "anemometer_order")
             if isinstance(order, str):

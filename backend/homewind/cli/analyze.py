@@ -12,8 +12,10 @@ import json
 import re
 import sys
 
+from homewind.cli.rescue import AIRFLOW_HELP
 from homewind.core.airflow import ORIENTUV
 from homewind.errors import RequestError
+from homewind.service.defaults import AIRFLOW_CHOICES
 
 # a TriSonica field tag: S, S2, D, DV, U, V, W, T, C, H, DP, P, AD, PI, RO, MD, TD, ...
 _TAG = re.compile(r"[A-Z][A-Z0-9]{0,3}\Z")
@@ -49,6 +51,7 @@ def register(subparsers) -> None:
     p.add_argument("--anemometer-rate", type=float, metavar="HZ", help="record rate of anemometer lines without a clock")
     p.add_argument("--anemometer-start", metavar="ISO_TIME",
                    help="UTC time of the first anemometer line without a clock, e.g. 2023-04-19T14:10:05Z")
+    p.add_argument("--airflow", choices=AIRFLOW_CHOICES, default="auto", help=AIRFLOW_HELP)
     p.add_argument("--json", action="store_true", help="print the analyze JSON instead of a table")
     p.set_defaults(func=run)
 
@@ -162,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
         anemometer_order=_order(args.anemometer_order),
         anemometer_rate_hz=args.anemometer_rate,
         anemometer_start_utc=args.anemometer_start,
+        airflow=args.airflow,
     )
     summary = analyze_summary(flight)
     if args.json:

@@ -24,7 +24,7 @@ from homewind.cli import progress
 from homewind.core.method_ids import METHODS
 from homewind.core.scenario import FIELDS, PRESETS
 from homewind.errors import RequestError
-from homewind.service.defaults import DEFAULTS, EVALUATE_DEFAULTS
+from homewind.service.defaults import AIRFLOW_CHOICES, DEFAULTS, EVALUATE_DEFAULTS
 
 LOG_HELP = ("flight-log CSVs (DJI export or mapped CSV); write LOG::MAPPING to give one log its own column "
             "mapping (merge.csv::nmt-m600p, flight_1.csv::cmu-m100) and LOG+ANEMOMETER to attach a TriSonica "
@@ -32,6 +32,9 @@ LOG_HELP = ("flight-log CSVs (DJI export or mapped CSV); write LOG::MAPPING to g
 PRESET_HELP = ("simulation preset: physical = the wind this log recorded after the loss pushes the drone (the "
                "realistic case); paper = the paper's evaluation, where wind moves nothing; stress = an invented "
                "wind change of ±20 %% at the loss, for what-if questions (default %(default)s)")
+AIRFLOW_HELP = ("which airflow the drone has: auto = the anemometer where one flew, else the wind from the attitude; "
+                "attitude = the wind from the attitude even when an anemometer flew (what a drone without one "
+                "knows); none = no airflow (default auto)")
 FIELDS_EPILOG = ("simulator fields for --set FIELD=VALUE (null = the automatic value): "
                  + ", ".join(f.name for f in FIELDS) + ". Their units, ranges and meaning: GET /api/presets "
                  "of `homewind serve` (or its /docs).")
@@ -59,6 +62,7 @@ def _common(p: argparse.ArgumentParser, *, many: bool = False) -> None:
     p.add_argument("--mapping", metavar="PRESET_OR_JSON",
                    help="column mapping for merged research CSVs: nmt-m600p, cmu-m100, a JSON object or a JSON file"
                         + (" (for logs without ::MAPPING)" if many else ""))
+    p.add_argument("--airflow", choices=AIRFLOW_CHOICES, default="auto", help=AIRFLOW_HELP)
     p.add_argument("--preset", choices=PRESETS, default=None, help=PRESET_HELP.replace("%(default)s",
                                                                                         DEFAULTS["preset"]))
     p.add_argument("--alpha", metavar="A", help=f"wpm α: weight of the reversed forward speed (default {DEFAULTS['alpha']})")
@@ -225,6 +229,8 @@ def _read_inputs(path: str, args: argparse.Namespace, anemometer: str | None = N
     if anemometer is not None:
         files["anemometer"] = Path(anemometer).read_bytes()
     options = {"mapping": mapping, "clock_offset_s": offset}
+    if getattr(args, "airflow", "auto") != "auto":  # left out at its default: bundles read as before
+        options["airflow"] = args.airflow
     record = input_record(path, files, {**names, **{k: v for k, v in options.items() if v is not None}})
     return files, names, options, record
 
@@ -405,7 +411,7 @@ def _evaluate_on_cluster(args: argparse.Namespace, req: dict) -> tuple[dict, lis
         for path in (log, anemometer):
             if path is not None and not Path(path).is_file():  # before a cluster starts: a typo is instant
                 raise FileNotFoundError(2, "No such file or directory", path)
-        specs.append(FlightSpec(log, log, anemometer, mapping, offset or 0.0))
+        specs.append(FlightSpec(log, log, anemometer, mapping, offset or 0.0, args.airflow))
         if args.bundle is not None:  # the workers read the logs; here only their hashes, for the bundle
             records.append(_read_inputs(log, args, anemometer, mapping)[3])
     with progress.steps(len(specs), f"flying on {args.scheduler}", "flights") as bar:

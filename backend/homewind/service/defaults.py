@@ -7,6 +7,9 @@ CLI can build its parser and print its help without compiling anything.
 from homewind.core.method_ids import METHODS
 
 MAX_DRAWS = 2000
+# the load option ``airflow`` (service.flights.load_flight): the anemometer where one flew, else the wind from
+# the attitude (auto); the wind from the attitude even when an anemometer flew; no airflow at all
+AIRFLOW_CHOICES = ("auto", "attitude", "none")
 MAX_INSTANT_DRAWS = 100_000  # loss sweep: instants × draws (× methods runs): ~10 s of work on one core
 
 # THE defaults table (issue 11): what a request that leaves a key out gets, at every door (CLI flags,

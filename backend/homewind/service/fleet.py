@@ -44,6 +44,7 @@ class FlightSpec:
     anemometer: str | None = None
     mapping: str | None = None  # a preset name or the JSON text of a mapping
     clock_offset_s: float = 0.0
+    airflow: str = "auto"  # service.flights.load_flight's airflow option
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,8 @@ def _load(spec: FlightSpec | StoredFlightSpec) -> Flight:
     from homewind.service.flights import load_flight_files, parse_mapping_arg
 
     mapping = parse_mapping_arg(spec.mapping) if spec.mapping is not None else None
-    return load_flight_files(spec.log, spec.anemometer, mapping=mapping, clock_offset_s=spec.clock_offset_s)
+    return load_flight_files(spec.log, spec.anemometer, mapping=mapping, clock_offset_s=spec.clock_offset_s,
+                             airflow=spec.airflow)
 
 
 def _screen_task(spec: FlightSpec, s: Settings):

@@ -40,6 +40,7 @@ from homewind.core import checks
 from homewind.core.forward import gnss_track, reconstruct
 from homewind.errors import ParseError, RequestError
 from homewind.flight import Flight
+from homewind.service.defaults import AIRFLOW_CHOICES
 
 
 def _num(x: float | None, digits: int) -> float | None:
@@ -109,6 +110,7 @@ def load_flight(
     anemometer_order: list[str] | None = None,
     anemometer_rate_hz: float | None = None,
     anemometer_start_utc: datetime | str | None = None,
+    airflow: str = "auto",
 ) -> Flight:
     """Parse a flight log (DJI CSV or mapped CSV) and attach an optional TriSonica log.
 
@@ -131,8 +133,15 @@ def load_flight(
         raise RequestError("must be a finite number of seconds", "clock_offset_s")
     if anemometer_rate_hz is not None and not (math.isfinite(anemometer_rate_hz) and anemometer_rate_hz > 0):
         raise RequestError("must be a positive rate in Hz", "anemometer_rate_hz")
+    if airflow not in AIRFLOW_CHOICES:
+        raise RequestError(f"expected one of {', '.join(AIRFLOW_CHOICES)}, got {str(airflow)[:20]!r}", "airflow")
+    if anemometer is not None and airflow != "auto":
+        raise RequestError(f"airflow={airflow} does not use an anemometer log: give none, or airflow=auto",
+                           "airflow")
     start = parse_start_utc(anemometer_start_utc)
     flight = parse_flight_log(log, log_name, mapping=mapping)
+    if airflow != "auto":
+        return _chosen_airflow(flight, airflow, log_name)
     if anemometer is None:
         return _attitude_airflow(flight)
     from homewind.ingest.align import attach_airflow
@@ -234,6 +243,22 @@ def _attitude_airflow(flight: Flight) -> Flight:
     out, reason = with_attitude_airflow(flight)
     if reason is not None and flight.has_attitude:
         return flight.with_warning(f"wind from attitude not used: {reason}")
+    return out
+
+
+def _chosen_airflow(flight: Flight, airflow: str, log_name: str) -> Flight:
+    """``airflow`` = ``attitude`` or ``none``: the log's own airflow (a merged anemometer) set aside.
+
+    Not a warning: the user asked for it, and the summary's ``airflow.source`` says what is used.
+    """
+    from homewind.core.attitude import with_attitude_airflow
+
+    bare = flight.replace(airflow_north=None, airflow_east=None, airflow_valid=None, airflow_meta=None)
+    if airflow == "none":
+        return bare
+    out, reason = with_attitude_airflow(bare)
+    if reason is not None:
+        raise RequestError(f"the wind from attitude cannot be fitted on {log_name}: {reason}", "airflow")
     return out
 
 

@@ -44,6 +44,12 @@ function conventionText(reread) {
   return [reread.convention, reread.height_convention].filter(Boolean).join("; ")
     .replaceAll("x/y swapped", "north/east swapped");
 }
+// the upload's airflow option (service.defaults.AIRFLOW_CHOICES)
+const AIRFLOW = [
+  ["auto", "Anemometer if one flew, else from attitude"],
+  ["attitude", "Wind from attitude (set any anemometer aside)"],
+  ["none", "None (no airflow)"],
+];
 const ORIENTUV = [
   ["std", "std (+U right, +V forward; default)"],
   ["ati", "ati"],
@@ -104,6 +110,8 @@ function uploadPanel(signal) {
   mapping.addEventListener("change", () => { mappingJsonBox.hidden = mapping.value !== "custom"; });
   const offset = h("input", { type: "number", id: "clock-offset", name: "clock_offset_s", value: "0", step: "0.1", "aria-describedby": "clock-offset-help" });
   const orient = h("select", { id: "orientuv", name: "orientuv" }, ORIENTUV.map(([v, t]) => h("option", { value: v }, t)));
+  const airflow = h("select", { id: "airflow", name: "airflow", "aria-describedby": "airflow-help" },
+    AIRFLOW.map(([v, t]) => h("option", { value: v }, t)));
   // logs of bare sensor lines (no logger timestamp) need the output rate; untagged lines
   // (numbers only) need the field order. The server's message asks for them by these names.
   const rate = h("input", { type: "number", id: "anemometer-rate", name: "anemometer_rate_hz", min: "0.1", max: "100", step: "any",
@@ -123,6 +131,9 @@ function uploadPanel(signal) {
     h("div", { class: "grid-2" }, log.zone, anemo.zone),
     h("div", { class: "row" },
       h("div", {}, h("label", { for: "mapping" }, "Column mapping ", h("span", { class: "hint" }, "(merged logs)")), mapping),
+      h("div", {}, h("label", { for: "airflow" }, "Airflow"), airflow,
+        h("div", { class: "small muted", id: "airflow-help" },
+          "The wind from the attitude estimates the wind from the drone's tilt: choose it to see what a drone without an anemometer knows.")),
       h("div", {}, h("label", { for: "clock-offset" }, "Anemometer clock offset [s]"), offset,
         h("div", { class: "small muted", id: "clock-offset-help" },
           "Seconds added to the anemometer timestamps to match the flight log's UTC clock (e.g. −25200 for a logger on UTC−7). Cross-correlation then refines it."))),
@@ -146,11 +157,12 @@ function uploadPanel(signal) {
   // a new choice makes the previous refusal stale: take it off the page
   const clearError = () => {
     errors.replaceChildren();
-    for (const el of [mapping, mappingJson, rate, start]) el.removeAttribute("aria-invalid");
+    for (const el of [mapping, mappingJson, rate, start, airflow]) el.removeAttribute("aria-invalid");
   };
   log.input.addEventListener("change", clearError);
   anemo.input.addEventListener("change", clearError);
   mapping.addEventListener("change", clearError);
+  airflow.addEventListener("change", clearError);
   mappingJson.addEventListener("input", clearError);
   rate.addEventListener("input", clearError);
 
@@ -167,6 +179,7 @@ function uploadPanel(signal) {
       if (start.value.trim()) data.append("anemometer_start_utc", start.value.trim());
     }
     if (mappingText) data.append("mapping", mappingText);
+    if (airflow.value !== "auto") data.append("airflow", airflow.value);
     return data;
   };
 
@@ -269,6 +282,7 @@ function uploadPanel(signal) {
         box.append(h("p", { class: "small", id: "rate-hint" }, "Enter the sensor's rate under “Anemometer output rate [Hz]”, then upload again."));
       }
       if (err.field === "anemometer_start_utc") start.setAttribute("aria-invalid", "true");
+      if (err.field === "airflow") airflow.setAttribute("aria-invalid", "true");
       errors.replaceChildren(box);
     } finally {
       button.disabled = false;

@@ -45,6 +45,10 @@ UPLOAD_BODY = {
                         "mapping": {"type": "string", "description": "preset name or JSON column mapping"},
                         "clock_offset_s": {"type": "number", "description": "[s] added to the anemometer clock"},
                         "orientuv": {"type": "string", "enum": ["std", "ati", "otsm"]},
+                        "airflow": {"type": "string", "enum": ["auto", "attitude", "none"],
+                                    "description": "auto = the anemometer where one flew, else the wind from the "
+                                                   "attitude; attitude = the wind from the attitude even then; "
+                                                   "none = no airflow"},
                         "strip_location": {"type": "boolean", "description": "keep only local north/east"},
                         "anemometer_order": {"type": "string", "description": "untagged field order, e.g. S,D,U,V,W,T"},
                         "anemometer_rate_hz": {"type": "number", "description": "[Hz] rate of lines without a clock"},
