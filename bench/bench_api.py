@@ -14,7 +14,9 @@ one ``httpx.Client`` each):
   *cached* with the dashboard's ``max_points=3000``;
 * ``POST /api/flights/{survey}/export/geojson`` (the same request as the rescue, a new seed
   each time: a rescue plus the file) and ``GET /vendor/plotly.min.js`` gzipped (compressed
-  once, then from memory).
+  once, then from memory);
+* the GeoJSON export of the dashboard's default request (``physical``, 50 draws), 1 client: cold,
+  and right after ``/rescue`` answered the same request (the export then reads the cached result).
 
 Then the dashboard's default request (``physical``, 50 draws, every method, a new seed each time)
 with 1 and 8 clients, one server after the other on the same machine: the code of
@@ -80,6 +82,21 @@ def start_server(data_dir: Path, env: dict | None = None, source: Path | None = 
             time.sleep(0.2)
     proc.kill()
     raise SystemExit("homewind serve did not start")
+
+
+DASHBOARD = {"preset": "physical", "draws": 50}  # the dashboard's default request (every method)
+
+
+def export_after_rescue(url: str, fid: str, n: int) -> list[dict]:
+    """The dashboard's GeoJSON export of the dashboard's default request, 1 client: cold (a seed never
+    asked) against right after ``/rescue`` answered the same request (the export reads its cached result)."""
+    cold = measure(url, 1, n, lambda c, i: c.post(f"/api/flights/{fid}/export/geojson",
+                                                  json={**DASHBOARD, "seed": 20_000 + i}))
+    for i in range(n):  # what the screen showed before the pilot pressed Export
+        httpx.post(f"{url}/api/flights/{fid}/rescue", json={**DASHBOARD, "seed": 30_000 + i}, timeout=600)
+    after = measure(url, 1, n, lambda c, i: c.post(f"/api/flights/{fid}/export/geojson",
+                                                   json={**DASHBOARD, "seed": 30_000 + i}))
+    return [{"case": "export dashboard (cold)", **cold}, {"case": "export after its rescue", **after}]
 
 
 def measure(url: str, clients: int, requests: int, call) -> dict:
@@ -209,6 +226,7 @@ def main(argv: list[str] | None = None) -> int:
             vendor = measure(url, clients, args.series_requests,
                              lambda c, i: c.get("/vendor/plotly.min.js", headers={"Accept-Encoding": "gzip"}))
             rows.append({"case": "GET plotly.min.js (gzip)", **vendor})
+        rows.extend(export_after_rescue(url, fid, args.requests))
         print(f"{'case':24} {'clients':>7} {'n':>5} {'p50 ms':>9} {'p95 ms':>9} {'req/s':>8}")
         for r in rows:
             print(f"{r['case']:24} {r['clients']:7d} {r['requests']:5d} {r['p50_ms']:9.1f} {r['p95_ms']:9.1f} "

@@ -174,6 +174,21 @@ def test_openapi_names_types_and_secures_every_operation(lib_client, ids):
     assert set(evaluate["samples"]["value"]["flight_ids"]) == set(ids.values())
 
 
+def test_the_openapi_examples_follow_the_library(sample_library, make_client):
+    """The schema is built once and kept, but a deleted sample leaves its examples at once."""
+    client = make_client(sample_library)
+
+    def example_ids() -> set[str]:
+        rescue = client.get("/openapi.json").json()["paths"]["/api/flights/{flight_id}/rescue"]["post"]
+        return {e["value"] for e in rescue["parameters"][0]["examples"].values()}
+
+    before = example_ids()
+    assert before == example_ids() and len(before) >= 2
+    gone = sorted(before)[0]
+    assert client.delete(f"/api/flights/{gone}").status_code == 204
+    assert example_ids() == before - {gone}
+
+
 def test_the_openapi_examples_are_valid_requests(lib_client, ids):
     """Every body example in /docs is accepted by its route (200) on the sample it names."""
     schema = lib_client.get("/openapi.json").json()

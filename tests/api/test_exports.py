@@ -218,3 +218,41 @@ def test_export_legacy_query_keys_still_work_and_win_over_request(lib_client):
         "format": "csv", "seed": 2, "draws": 3,
         "request": json.dumps({"preset": "paper", "methods": ["replay"], "seed": 9, "draws": 50})})
     assert mixed.text == legacy.text
+
+
+CREATED = re.compile(r'"created":\s*"[^"]+"|&quot;created&quot;: &quot;[^&]+&quot;|<created>[^<]*</created>')
+PLOTLY_IDS = re.compile(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}")
+
+
+@pytest.mark.parametrize("sample", ["gusty", "calm"])
+def test_an_export_after_the_rescue_reads_its_cached_result_and_holds_the_same_bytes(sample_library, make_client,
+                                                                                   sample):
+    """The dashboard exports what it shows: once /rescue answered, the export and the report read that
+    result (X-Homewind-Cache: hit) instead of flying it again, and the files are the ones computed afresh
+    (calm: LASSO crawls and times out, so the result has its None values too)."""
+    client = make_client(sample_library)
+    fid = sample_ids(client)[sample]
+    req = {**SCREEN, "methods": ["replay", "wpm", "lasso", "bearing", "triangle", "triangle_retrace", "flow"]}
+    asked = {"request": json.dumps(req)}
+
+    def files() -> tuple[dict, set]:
+        out, how = {}, set()
+        for fmt in ("geojson", "csv", "kml"):
+            r = client.get(f"/api/flights/{fid}/export", params={**asked, "format": fmt})
+            assert r.status_code == 200, r.text
+            out[fmt], _ = CREATED.subn("", r.text)
+            how.add(r.headers["X-Homewind-Cache"])
+        r = client.get(f"/api/flights/{fid}/report", params=asked)
+        assert r.status_code == 200, r.text
+        out["report"] = PLOTLY_IDS.sub("", CREATED.sub("", r.text))
+        how.add(r.headers["X-Homewind-Cache"])
+        return out, how
+
+    fresh, how = files()
+    assert how == {"miss"}
+    shown = client.post(f"/api/flights/{fid}/rescue", json=req)
+    assert shown.status_code == 200 and shown.headers["X-Homewind-Cache"] == "miss"
+    cached, how = files()
+    assert how == {"hit"}
+    for fmt in fresh:
+        assert cached[fmt] == fresh[fmt], fmt

@@ -48,6 +48,11 @@ class ResultCache:
             self.hits += 1
             return body
 
+    def peek(self, key: str) -> bytes | None:
+        """The cached body or None, without counting a hit or a miss (a reader that may compute anyway)."""
+        with self._lock:
+            return self._items.get(key)
+
     def put(self, key: str, body: bytes) -> None:
         """Remember ``body``; evicts the least recently used entries beyond ``size``."""
         if self.size <= 0:

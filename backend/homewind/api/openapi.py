@@ -55,28 +55,39 @@ def _sample_examples(library: Library) -> dict[str, dict]:
     return {r["name"]: {"summary": f"bundled sample “{r['name']}”", "value": r["id"]} for r in rows if r["sample"]}
 
 
+def _with_examples(base: dict, examples: dict[str, dict]) -> dict:
+    """A copy of the schema ``base`` with the samples' ids as examples of every ``flight_id`` and of evaluate."""
+    schema = copy.deepcopy(base)
+    if not examples:
+        return schema
+    for ops in schema.get("paths", {}).values():
+        for op in ops.values():
+            for param in op.get("parameters", []):
+                if param.get("name") == "flight_id":
+                    param["examples"] = examples
+    evaluate = schema["paths"].get("/api/evaluate", {}).get("post", {})
+    content = evaluate.get("requestBody", {}).get("content", {}).get("application/json")
+    if content is not None:
+        content.setdefault("examples", {})["samples"] = {
+            "summary": "every bundled sample, lasso trained leave-one-flight-out",
+            "value": {"flight_ids": [e["value"] for e in examples.values()], "methods": ["triangle", "lasso", "wpm"],
+                      "lasso_train": "library", "draws": 20, "seed": 0}}
+    return schema
+
+
 def install(app: FastAPI, library: Library) -> None:
     """Serve ``/openapi.json`` with the sample examples and Swagger UI at /docs, offline."""
     build = app.openapi
+    # the schema with its examples, rebuilt only when the library's samples change (a deep copy of
+    # the whole document per request cost more than the rest of the answer)
+    memo: dict = {"key": None, "schema": None}
 
     def openapi() -> dict:
-        schema = copy.deepcopy(build())
         examples = _sample_examples(library)
-        if not examples:
-            return schema
-        for ops in schema.get("paths", {}).values():
-            for op in ops.values():
-                for param in op.get("parameters", []):
-                    if param.get("name") == "flight_id":
-                        param["examples"] = examples
-        evaluate = schema["paths"].get("/api/evaluate", {}).get("post", {})
-        content = evaluate.get("requestBody", {}).get("content", {}).get("application/json")
-        if content is not None:
-            content.setdefault("examples", {})["samples"] = {
-                "summary": "every bundled sample, lasso trained leave-one-flight-out",
-                "value": {"flight_ids": [e["value"] for e in examples.values()], "methods": ["triangle", "lasso", "wpm"],
-                          "lasso_train": "library", "draws": 20, "seed": 0}}
-        return schema
+        key = repr(sorted((name, e["value"]) for name, e in examples.items()))
+        if memo["key"] != key:
+            memo["schema"], memo["key"] = _with_examples(build(), examples), key
+        return memo["schema"]
 
     app.openapi = openapi  # type: ignore[method-assign]
     assets = Assets()

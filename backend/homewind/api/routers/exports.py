@@ -18,12 +18,14 @@ KML: 409 pointing to CSV, which carries local north/east [m].
 
 from __future__ import annotations
 
+import json
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Body, Depends, Query, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.concurrency import run_in_threadpool
 
+from homewind.api.cache import ResultCache
 from homewind.api.errors import Conflict
 from homewind.api.jsonable import dumps, jsonable
 from homewind.api.models import GeoJSONFeatureCollection
@@ -74,9 +76,18 @@ QueryRequest = Annotated[dict, Depends(query_request)]
 BodyRequest = Annotated[RescueRequest, Body(openapi_examples=RESCUE_EXAMPLES)]
 
 
-def rescue_for(flight: Flight, req: dict) -> dict:
-    """The rescue an export or a report shows: exactly ``/rescue``'s result. CPU-bound."""
-    return run_rescue(flight, req)
+def rescue_for(flight: Flight, req: dict, cached: bytes | None = None) -> dict:
+    """The rescue an export or a report shows: exactly ``/rescue``'s result. CPU-bound.
+
+    ``cached``: that result as ``/rescue`` rendered it, when the server had it (:func:`cached_rescue`),
+    read instead of flying it again: the same numbers, since the service returns JSON-ready values,
+    which a JSON round trip keeps exactly.
+    """
+    if cached is None:
+        return run_rescue(flight, req)
+    result = json.loads(cached)
+    result.pop("bundle", None)  # the rescue route's addition, not part of the service's result
+    return result
 
 
 def require_origin(flight: Flight, flight_id: str) -> tuple[float, float]:
@@ -91,11 +102,28 @@ def require_origin(flight: Flight, flight_id: str) -> tuple[float, float]:
     return home
 
 
-def export_task(lib: Library, flight_id: str, fmt: str, req: dict) -> bytes | str:
-    """The body of the ``fmt`` export of one stored flight and request: the task a worker runs."""
+def cached_rescue(state: AppState, flight_id: str, req: dict) -> bytes | None:
+    """The body ``POST /rescue`` cached for this flight and request (the dashboard exports what it shows), or None.
+
+    The request is keyed as the rescue route keys its body (through :class:`RescueRequest`), so the
+    same JSON sent to both finds the entry; a request the model refuses, or one whose LASSO trains
+    on the library (never cached), finds nothing and is computed.
+    """
+    if req.get("lasso_train") == "library":
+        return None
+    try:
+        normal = RescueRequest.model_validate(req).as_request()
+    except ValueError:  # pydantic's ValidationError: the rescue itself will say what is wrong
+        return None
+    return state.results.peek(ResultCache.key("rescue", flight_id, normal))
+
+
+def export_task(lib: Library, flight_id: str, fmt: str, req: dict, cached: bytes | None = None) -> bytes | str:
+    """The body of the ``fmt`` export of one stored flight and request: the task a worker runs
+    (``cached``: the rescue's rendered body, see :func:`rescue_for`)."""
     flight = lib.load_flight(flight_id)
     home = require_origin(flight, flight_id) if fmt != "csv" else None  # before the rescue: refuse fast
-    result = rescue_for(flight, req)
+    result = rescue_for(flight, req, cached)
     if fmt == "csv":  # local metres only: no metadata block
         return files.to_csv(flight, result)
     row = lib.get_row(flight_id)
@@ -108,10 +136,12 @@ def export_task(lib: Library, flight_id: str, fmt: str, req: dict) -> bytes | st
 async def export(state: AppState, request: Request, flight_id: str, fmt: str, req: dict) -> Response:
     """The export file of ``fmt`` for one stored flight and request (on an analysis worker)."""
     await run_in_threadpool(state.library.get_row, flight_id)  # 404 before any work
-    body = await state.runner.run(export_task, flight_id, fmt, req, what="the export", key=flight_id,
-                                  gone=disconnected(request), heavy=is_heavy("rescue", req))
-    disposition = f'attachment; filename="homewind-{flight_id}.{fmt}"'
-    return Response(body, media_type=MEDIA[fmt], headers={"Content-Disposition": disposition})
+    cached = cached_rescue(state, flight_id, req)
+    body = await state.runner.run(export_task, flight_id, fmt, req, cached, what="the export", key=flight_id,
+                                  gone=disconnected(request), heavy=cached is None and is_heavy("rescue", req))
+    headers = {"Content-Disposition": f'attachment; filename="homewind-{flight_id}.{fmt}"',
+               "X-Homewind-Cache": "miss" if cached is None else "hit"}  # "hit": the rescue /rescue had answered
+    return Response(body, media_type=MEDIA[fmt], headers=headers)
 
 
 class GeoJSONResponse(JSONResponse):

@@ -24,7 +24,7 @@ from homewind.api.downsample import track_indices
 from homewind.api.jsonable import jsonable
 from homewind.api.openapi import bearer
 from homewind.api.routers.analyses import input_record
-from homewind.api.routers.exports import BodyRequest, QueryRequest, rescue_for
+from homewind.api.routers.exports import BodyRequest, QueryRequest, cached_rescue, rescue_for
 from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import AppState, State
@@ -150,10 +150,11 @@ GNSS lost at t = {_fmt(loss['time_s'], 1)} s, {_fmt(loss['distance_m'], 1)} m fr
 </body></html>"""
 
 
-def report_task(lib: Library, flight_id: str, req: dict) -> str:
-    """The report page of one stored flight and request: the task a worker runs."""
+def report_task(lib: Library, flight_id: str, req: dict, cached: bytes | None = None) -> str:
+    """The report page of one stored flight and request: the task a worker runs (``cached``: see
+    ``exports.rescue_for``)."""
     flight = lib.load_flight(flight_id)
-    result = rescue_for(flight, req)
+    result = rescue_for(flight, req, cached)
     row = lib.get_row(flight_id)
     bundle = bundles.make_bundle("rescue", req, result, [input_record(lib, flight_id, row)])
     return render_report(flight, row, lib.get_summary(flight_id), result, bundle)
@@ -162,9 +163,11 @@ def report_task(lib: Library, flight_id: str, req: dict) -> str:
 async def report(state: AppState, request: Request, flight_id: str, req: dict) -> HTMLResponse:
     """The report page of one stored flight and request (on an analysis worker)."""
     await run_in_threadpool(state.library.get_row, flight_id)  # 404 before any work
-    page = await state.runner.run(report_task, flight_id, req, what="the report", key=flight_id,
-                                  gone=disconnected(request), heavy=is_heavy("rescue", req))
-    return HTMLResponse(page, headers={"Content-Disposition": f'inline; filename="homewind-{flight_id}.html"'})
+    cached = cached_rescue(state, flight_id, req)
+    page = await state.runner.run(report_task, flight_id, req, cached, what="the report", key=flight_id,
+                                  gone=disconnected(request), heavy=cached is None and is_heavy("rescue", req))
+    return HTMLResponse(page, headers={"Content-Disposition": f'inline; filename="homewind-{flight_id}.html"',
+                                       "X-Homewind-Cache": "miss" if cached is None else "hit"})
 
 
 REPORT_RESPONSES = {200: {"description": "a self-contained HTML page", "content": {"text/html": {
