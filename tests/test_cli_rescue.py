@@ -66,15 +66,16 @@ def test_evaluate_two_logs(capsys):
 
 @pytest.mark.parametrize("argv,needle", [
     (["rescue", *STEADY, "--draws", "many"], "--draws"),
-    (["rescue", *STEADY, "--set", "kappa=7"], "overrides.kappa"),
+    (["rescue", *STEADY, "--set", "kappa=7"], "--set kappa: "),
     (["rescue", *STEADY, "--set", "nonsense"], "--set"),
     (["rescue", *STEADY, "--gamma", "1"], "--gamma"),
-    (["rescue", *STEADY, "--method", "teleport"], "methods"),
-    (["rescue", *STEADY, "--loss-time", "99999"], "loss_time_s"),
-    (["sweep", *STEADY, "--alphas", "1:0"], "alphas"),
+    (["rescue", *STEADY, "--method", "teleport"], "--method: "),
+    (["rescue", *STEADY, "--loss-time", "99999"], "--loss-time: "),
+    (["sweep", *STEADY, "--alphas", "1:0"], "--alphas: "),
     (["rescue", "no-such-file.csv"], "no-such-file.csv"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
+    """One line naming what was typed: the option (``--set FIELD`` for a simulator field), not the API's field."""
     code, out, err = _run(capsys, argv)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and needle in err
@@ -107,7 +108,7 @@ def test_evaluate_per_log_mappings_and_skips_an_unrescuable_log(capsys, realdata
     names = [f["flight"] for f in data["flights"]]
     assert names == [str(realdata / M300_EXCERPT), str(realdata / M600), str(realdata / CMU)]
     skipped = data["flights"][0]
-    assert skipped["results"] == [] and "loss_time_s" in skipped["error"]["message"]
+    assert skipped["results"] == [] and "never more than 0.0 m from its takeoff point" in skipped["error"]["message"]
     assert all(len(f["results"]) == 2 for f in data["flights"][1:])
     assert [p["flights"] for p in data["pooled"]] == [2, 2]
     code, out, _ = _run(capsys, ["evaluate", *logs, "--draws", "1", "--method", "triangle", "--preset", "paper"])
@@ -167,9 +168,9 @@ def test_rescue_loss_sweep_json_and_table(capsys):
 
 @pytest.mark.parametrize("argv,field", [
     (["--loss-sweep", "many"], "--loss-sweep"),
-    (["--loss-sweep", "0"], "instants"),
-    (["--preset", "storm"], "preset"),
-    (["--set", "flow_height_m=0"], "overrides.flow_height_m"),
+    (["--loss-sweep", "0"], "--loss-sweep: "),
+    (["--preset", "storm"], "--preset"),
+    (["--set", "flow_height_m=0"], "--set flow_height_m: "),
 ])
 def test_bad_rescue_flags_exit_2_naming_the_field(capsys, argv, field):
     code, out, err = _run(capsys, ["rescue", *STEADY, "--draws", "1", *argv])
@@ -222,4 +223,4 @@ def test_airflow_attitude_from_the_cli_and_its_bundle_replays(capsys, tmp_path, 
     code, out, err = _run(capsys, ["replay", str(bundle), log])
     assert code == 0, err + out
     code, _, err = _run(capsys, ["rescue", *STEADY, "--airflow", "none"])
-    assert code == 2 and err.startswith("airflow:")
+    assert code == 2 and err.startswith("--airflow: ")

@@ -90,6 +90,7 @@ def test_a_bad_request_in_the_export_query_names_its_field(lib_client):
     e = err(lib_client.get(f"/api/flights/{fid}/export", params={"format": "csv", "request": '{"draws": 0}'}), 422,
             "invalid_request")
     assert e["field"] == "request.draws"
+    assert e["message"].startswith("request.draws: ") and e["message"].count("request.draws") == 1   # named once
     e = err(lib_client.get(f"/api/flights/{fid}/report", params={"request": '{"overrides": {"kappa": 9}}'}), 422,
             "invalid_request")
     assert e["field"] == "overrides.kappa"
@@ -364,3 +365,13 @@ def test_bare_anemometer_lines_with_rate_and_start_time(lib_client):
     r = lib_client.post("/api/flights", files=files)
     e = err(r, 400, "parse_error")
     assert e["file"] == "bare.txt" and e["line"] == 1 and "anemometer_rate_hz" in e["message"]
+
+
+def test_a_five_line_anemometer_log_is_a_422_not_a_crash(lib_client):
+    """The new-user trial's 500: a log of a few lines (its first five here) is refused by name."""
+    five = b"".join(sample_file("steady", "anemometer").splitlines(keepends=True)[:5])
+    r = lib_client.post("/api/flights", files={"log": ("steady.csv", sample_file("steady")),
+                                               "anemometer": ("five.txt", five)})
+    body = err(r, 422, "invalid_request")
+    assert body["field"] == "anemometer" and "5 valid anemometer sample(s)" in body["message"]
+    assert lib_client.get("/api/health").status_code == 200

@@ -182,6 +182,9 @@ def test_screen_request_travels_to_every_export_and_the_report(lib_client):
     for method, r in by.items():
         med, p95 = r["landing_error_m"]["median"], r["landing_error_m"]["p95"]
         assert f"<td>{method}</td><td>{med:.2f}</td><td>{p95:.2f}</td>" in page, method
+        shares = "".join(f"<td>{100 * r['success_rate'][k]:.0f} %</td>" for k in ("5m", "10m", "20m"))
+        finished = f"<td>{100 * r['finished_rate']:.0f} %</td><td>{'yes' if r['feasible'] else 'no'}</td>"
+        assert shares + finished in page, method   # as the dashboard writes them, not 0.40 and True
     assert "<td>alpha</td><td>0.6</td>" in page and "<td>beta</td><td>0.4</td>" in page
     assert "<td>override sigma_a</td><td>0.3</td>" in page and "<td>draws</td><td>6</td>" in page
 

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import copy
+import json
 
 from tests.api.conftest import sample_file, sample_ids
+from tests.conftest import SAMPLES
 
 FAST = {"preset": "paper", "draws": 2, "seed": 5, "methods": ["replay", "wpm", "triangle"]}
 
@@ -52,3 +54,25 @@ def test_what_is_not_a_bundle_is_a_422_naming_the_field(lib_client):
     assert r.status_code == 422 and r.json()["error"]["field"] == "body"
     r = lib_client.post("/api/replay", json={"kind": "teleport", "inputs": [{"sha256": {"log": "x"}}], "result": {}})
     assert r.status_code == 422 and r.json()["error"]["field"] == "bundle.kind"
+
+
+def test_a_cli_bundle_replays_on_the_server(lib_client, tmp_path, capsys, realdata):
+    """The new-user trial: `homewind rescue --bundle` wrote clock_offset_s 0 and no orientuv, the server
+    stores orientuv "std": the same file read the same way is found, for an upload and for a sample."""
+    from homewind.cli import main
+
+    m600 = realdata / "nmt-m600p-trisonica" / "20230419-Flight0_merge.csv"
+    up = lib_client.post("/api/flights", files={"log": (m600.name, m600.read_bytes())}, data={"mapping": "nmt-m600p"})
+    assert up.status_code in (200, 201), up.text
+    steady = [str(SAMPLES / "steady" / "flight.csv"), "--anemometer", str(SAMPLES / "steady" / "anemometer.txt")]
+    for argv in ([str(m600), "--mapping", "nmt-m600p"], steady):
+        bundle = tmp_path / "b.json"
+        assert main(["rescue", *argv, "--draws", "3", "--method", "triangle", "flow", "--bundle", str(bundle)]) == 0
+        capsys.readouterr()
+        r = lib_client.post("/api/replay", json=json.loads(bundle.read_text()))
+        assert r.status_code == 200, r.text
+        assert r.json()["match"] is True, r.json()
+    # another reading of the same file is still not the stored flight
+    doc = json.loads(bundle.read_text())
+    doc["inputs"][0]["load_params"]["orientuv"] = "ati"
+    assert lib_client.post("/api/replay", json=doc).status_code == 404

@@ -71,3 +71,17 @@ def test_bad_loss_time_is_a_request_error(t0):
     with pytest.raises(RequestError) as exc:
         forward_record(make_flight(), loss_time_s=t0)
     assert exc.value.field == "loss_time_s"
+
+
+def test_a_log_that_never_leaves_home_says_so_not_a_loss_time():
+    """The default loss moment of a drone that stays put is its takeoff: the refusal names that, not the
+    loss_time_s the user never gave (the new-user trial on CMU flight 211)."""
+    flight = make_flight()
+    still = flight.replace(v_north=np.zeros(flight.samples), v_east=np.zeros(flight.samples),
+                           lat=np.full(flight.samples, 48.2), lon=np.full(flight.samples, 1.6))
+    with pytest.raises(RequestError) as exc:
+        forward_record(still, loss_time_s=default_loss_time(still), by_default=True)
+    assert exc.value.field is None and "never more than 0.0 m from its takeoff point" in str(exc.value)
+    with pytest.raises(RequestError) as exc:   # the same moment given by the user: their loss time is named
+        forward_record(still, loss_time_s=default_loss_time(still))
+    assert exc.value.field == "loss_time_s"

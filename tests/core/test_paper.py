@@ -68,7 +68,8 @@ def test_real_excerpt_without_forward_phase_is_a_clear_request_error(realdata):
     flight = read_flight_log(realdata / "flightreader-m300-excerpt/DJIFlightRecord_2023-11-01_14-04-35.head_excerpt.csv")
     with pytest.raises(RequestError) as exc:
         prepare(flight, "paper")
-    assert exc.value.field == "loss_time_s"
+    # its two rows never leave the takeoff point: said so, not blamed on a loss time nobody gave
+    assert exc.value.field is None and "never more than" in str(exc.value)
 
 
 def test_paper_error_grows_with_beta_and_with_gamma():

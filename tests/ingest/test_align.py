@@ -167,11 +167,32 @@ def test_hovering_drone_keeps_the_clock_placement_and_says_so():
     assert any("barely moves" in w for w in out.warnings)
 
 
+@pytest.mark.parametrize("n", [1, 2, 5, 19])
+@pytest.mark.parametrize("clock", ["iso", "epoch"])
+def test_a_log_of_a_few_samples_is_refused_naming_the_count(n, clock):
+    """A handful of lines (the manual's two example lines, a cut file) is a clear refusal, never a crash."""
+    flight = make_flight()
+    log = parse_trisonica(trisonica_lines(anemo_times()[:n], clock=clock), "tsm.txt")
+    with pytest.raises(RequestError) as exc:
+        attach_airflow(flight, log)
+    assert exc.value.field == "anemometer"
+    assert f"{n} valid anemometer sample(s)" in str(exc.value) and "tsm.txt" in str(exc.value)
+
+
+def test_a_log_too_short_to_align_says_so_not_that_it_misses_the_flight():
+    flight = make_flight()
+    log = parse_trisonica(trisonica_lines(anemo_times()[:30]), "tsm.txt")   # 30 samples: about 3 s
+    with pytest.raises(RequestError, match="overlaps the flight on only") as exc:
+        attach_airflow(flight, log)
+    assert exc.value.field == "anemometer"
+
+
 def test_log_far_from_the_flight_is_a_request_error():
     flight = make_flight()
     log = parse_trisonica(trisonica_lines(anemo_times()), "tsm.txt")
-    with pytest.raises(RequestError, match="does not overlap"):
+    with pytest.raises(RequestError, match="does not overlap") as exc:
         attach_airflow(flight, log, clock_offset_s=3600.0)
+    assert "the flight runs 20" in str(exc.value) and "UTC, the anemometer log 20" in str(exc.value)
 
 
 # --- real data: the M600 Pro merge file --------------------------------------------------------

@@ -99,7 +99,10 @@ def test_truncated_last_row_is_dropped_with_a_warning():
     text = airdata(5) + "500,47.5,-122.6,1"
     f = parse_flight_log(text.encode(), "cut.csv")
     assert f.samples == 5
-    assert any("line 7 is incomplete" in w for w in f.warnings)
+    assert any(w.startswith("line 7 has 4 of the header's") and "looks cut off" in w for w in f.warnings)
+    # with a line end, the short last row is still dropped for its missing cells
+    f = parse_flight_log((text + "\n").encode(), "cut.csv")
+    assert f.samples == 5 and any("line 7 is incomplete" in w for w in f.warnings)
 
 
 def test_blank_and_comma_only_rows_are_dropped_and_counted():

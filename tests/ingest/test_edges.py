@@ -147,3 +147,30 @@ def test_a_duplicate_in_a_mapped_csv_follows_the_same_rule():
     differ = head + "".join(f"{k},1,0,{1 if k < 6 else 2}\n" for k in range(10))
     e = _err(differ.encode(), "m.csv", {"time": "Seconds", "v_north": "Vx", "v_east": "Vy"})
     assert (e.line, e.column) == (8, "Vx") and "columns 2 and 4" in e.message
+
+
+# -- a file cut off while it was written or copied ---------------------------------------------------
+
+MINI2 = "airdata-robbrennan/mini-2-Sep-5th-2021-07-23PM-Flight-Airdata.csv"
+
+
+@pytest.mark.parametrize("cut", [1_000_000, 1_000_003, 654_321])
+def test_a_file_cut_inside_its_last_line_drops_that_line_and_says_so(realdata, cut):
+    """The new-user trial: `head -c 1000000` of a real log was read whole, its cut last row included."""
+    data = (realdata / MINI2).read_bytes()
+    cut_data = data[:cut]
+    whole_lines = cut_data[:cut_data.rfind(b"\n") + 1]   # the same file without its cut last line
+    f = parse_flight_log(cut_data, "cut.csv")
+    ref = parse_flight_log(whole_lines, "cut.csv")
+    assert f.samples == ref.samples
+    np.testing.assert_array_equal(f.t, ref.t)
+    last_line = cut_data.count(b"\n") + 1
+    said = [w for w in f.warnings if "looks cut off" in w]
+    assert len(said) == 1 and said[0].startswith(f"line {last_line} has ")
+
+
+def test_a_last_line_without_line_end_but_whole_is_kept():
+    data = "".join(STEADY).rstrip("\r\n").encode()   # no final line end, every field there
+    f = parse_flight_log(data, "steady.csv")
+    assert f.samples == parse_flight_log("".join(STEADY).encode(), "steady.csv").samples
+    assert not any("cut off" in w for w in f.warnings)

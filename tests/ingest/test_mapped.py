@@ -244,3 +244,12 @@ def test_both_airflow_kinds_error_names_the_fields(test_data):
     with pytest.raises(RequestError) as info:
         parse_flight_log(data, "a.csv", {**SPEED_ANGLE, "airflow_right": "spd", "airflow_forward": "ang"})
     assert "airflow_right" in info.value.message and "airflow_speed" in info.value.message
+
+
+@pytest.mark.parametrize(("typed", "meant"), [("nmt", "nmt-m600p"), ("cmu-m600", "cmu-m100"), ("CMU_M100", "cmu-m100")])
+def test_a_misspelt_preset_is_named_with_the_nearest_one(typed, meant):
+    """Not a JSON parser's complaint about character 1: the name typed, and the preset it resembles."""
+    with pytest.raises(RequestError) as exc:
+        parse_flight_log(b"time,x\n0,1\n", "merge.csv", mapping=typed)
+    assert exc.value.field == "mapping"
+    assert f"unknown preset {typed!r}" in str(exc.value) and f"did you mean {meant!r}" in str(exc.value)

@@ -25,7 +25,7 @@ def validated(obj: object, field: str = "request") -> dict:
     except ValidationError as exc:
         err = exc.errors()[0]
         where = ".".join([field, *(str(p) for p in err["loc"])])
-        raise RequestError(f"{where}: {err['msg']}", field=where) from None
+        raise RequestError(err["msg"], field=where) from None  # RequestError prefixes the field itself
 
 
 def parse_text(raw: str, field: str = "request") -> dict:

@@ -381,7 +381,7 @@ class Library:
             "created": r["created"],
             "dialect": r["dialect"],
             "samples": r["samples"],
-            "duration_s": r["duration_s"],
+            "duration_s": round(r["duration_s"], 3),  # [s] t[-1] − t[0] carries float noise; logs tick in ms
             "has_airflow": bool(r["has_airflow"]),
             "has_gnss": bool(r["has_gnss"]),
             "size_bytes": r["size_bytes"],

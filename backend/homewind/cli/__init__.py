@@ -12,7 +12,7 @@ import os
 import sys
 
 from homewind import __version__
-from homewind.errors import HomewindError
+from homewind.errors import HomewindError, RequestError
 
 # command-group modules under homewind.cli; each defines register(subparsers)
 COMMAND_MODULES = ("analyze", "rescue", "replay", "synth", "serve")
@@ -21,6 +21,31 @@ DESCRIPTION = ("Could this drone have flown itself home when its GNSS was jammed
                "simulator.")
 EPILOG = ("Start with `homewind analyze LOG`, then `homewind rescue LOG`; `homewind serve` opens the dashboard. "
           "`homewind COMMAND --help` explains each command. Units: metres, seconds, m/s.")
+
+
+# request field -> the option that sets it, so a refusal names what the user typed ("--draws: ...", not
+# "draws: ..."); a simulator field comes from --set FIELD=VALUE (or --gamma, --wind: --set names them too)
+CLI_FLAGS = {
+    "preset": "--preset", "methods": "--method", "alpha": "--alpha", "beta": "--beta", "sign": "--sign",
+    "epsilon": "--epsilon", "ratio_clip": "--ratio-clip", "lasso_lambda": "--lambda", "lasso_train": "--train",
+    "draws": "--draws", "seed": "--seed", "loss_time_s": "--loss-time", "instants": "--loss-sweep",
+    "loss_sweep": "--loss-sweep", "alphas": "--alphas", "betas": "--betas", "clock_offset_s": "--clock-offset",
+    "orientuv": "--orientuv", "mapping": "--mapping", "airflow": "--airflow", "anemometer": "--anemometer",
+    "anemometer_order": "--anemometer-order", "anemometer_rate_hz": "--anemometer-rate",
+    "anemometer_start_utc": "--anemometer-start", "scheduler": "--scheduler",
+}
+
+
+def cli_message(exc: HomewindError) -> str:
+    """The one line a refusal prints: a request field is named by the option that sets it."""
+    field = getattr(exc, "field", None)
+    if isinstance(exc, RequestError) and field:
+        flag = CLI_FLAGS.get(field)
+        if flag is None and field.startswith("overrides."):
+            flag = f"--set {field.removeprefix('overrides.')}"
+        if flag is not None:
+            return f"{flag}: {exc.message}".replace("\n", " ")
+    return str(exc).replace("\n", " ")
 
 
 class Formatter(argparse.HelpFormatter):
@@ -69,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except HomewindError as exc:
-        print(str(exc).replace("\n", " "), file=sys.stderr)
+        print(cli_message(exc), file=sys.stderr)
         return 2
     except FileNotFoundError as exc:
         print(f"{exc.filename}: no such file", file=sys.stderr)

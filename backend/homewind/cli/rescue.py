@@ -265,7 +265,11 @@ def _what(req: dict, n_flights: int = 1) -> str:
     moments = req.get("instants") or req.get("loss_sweep")
     where = f" × {moments} moments" if moments else ""
     flights = f"{n_flights} flights × " if n_flights > 1 else ""
-    return f"flying {flights}{methods} methods{where} × {draws} draws"
+    return f"flying {flights}{methods} methods{where} × {_draws(draws)}"
+
+
+def _draws(n: int) -> str:
+    return f"{n} draw" if n == 1 else f"{n} draws"
 
 
 def _f(x, digits: int = 1) -> str:
@@ -320,7 +324,7 @@ def run_rescue_cmd(args: argparse.Namespace) -> int:
             return 0
         sc, ls = out["scenario"], out["loss_sweep"]
         title = (f"{args.log}: GNSS lost at {len(ls['instants'])} moments farther than {ls['min_distance_m']:g} m "
-                 f"from home; preset {sc['preset']}, {sc['draws']} draws, seed {sc['seed']}, "
+                 f"from home; preset {sc['preset']}, {_draws(sc['draws'])}, seed {sc['seed']}, "
                  f"wind {sc['wind_source']}")
         print(format_loss_sweep(ls["summary"], title))
         for note in sc["notes"]:
@@ -335,7 +339,7 @@ def run_rescue_cmd(args: argparse.Namespace) -> int:
     loss, sc = out["loss"], out["scenario"]
     title = (f"{args.log}: GNSS lost at {loss['time_s']:.1f} s, {loss['distance_m']:.1f} m from home "
              f"(forward drift {loss['forward_drift_m']:.2f} m); preset {sc['preset']}, "
-             f"{sc['draws']} draws, seed {sc['seed']}, k {sc['calibration_k']:.3f} (truth {sc['k_true']:.3f})")
+             f"{_draws(sc['draws'])}, seed {sc['seed']}, k {sc['calibration_k']:.3f} (truth {sc['k_true']:.3f})")
     print(format_results(out["results"], title))
     print(f"return wind: {sc['wind_source_reason']}")
     print(f"air speed: u_max {sc['u_max']:.1f} m/s, {sc['u_max_source']}; {sc['vertical_rates_source']}")
@@ -358,7 +362,7 @@ def run_sweep_cmd(args: argparse.Namespace) -> int:
         print(json.dumps(out))
         return 0
     sc = out["scenario"]
-    print(f"{args.log}: wpm sweep, preset {sc['preset']}, {sc['draws']} draws, seed {sc['seed']} "
+    print(f"{args.log}: wpm sweep, preset {sc['preset']}, {_draws(sc['draws'])}, seed {sc['seed']} "
           f"(median landing error [m]; solver {out['solver']})")
     print(f"{'alpha':>6} {'beta':>6} {'median m':>10} {'north m':>10} {'east m':>10}   (the paper's settings)")
     for ps in out["paper_settings"]:

@@ -97,6 +97,17 @@ def default_loss_time(flight: Flight) -> float:
     return float(reconstruct(flight).default_loss_time_s)
 
 
+NEVER_LEFT_M = 1.0  # [m] a log whose track stays this close to takeoff never left home (GNSS noise ~1 m)
+
+
+def _max_distance(tracks: tuple) -> float:
+    """Largest distance from home [m] of (dead-reckoned north, east, GNSS track or None): GNSS where it has it."""
+    dr_n, dr_e, track = tracks
+    n, e = (track[0], track[1]) if track is not None else (dr_n, dr_e)
+    d = np.hypot(n, e)
+    return float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
+
+
 def _step_means(grid: np.ndarray, t: np.ndarray, values: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
     """Step means over the grid of a signal held constant from each sample to the next (left Riemann).
 
@@ -118,6 +129,7 @@ def forward_record(
     k: float = 1.0,
     truth: str = "gnss",
     tracks: tuple | None = None,
+    by_default: bool = False,
 ) -> ForwardRecord:
     """Cut GNSS at ``loss_time_s`` [s] (None = greatest distance) and resample to ``dt_s`` [s].
 
@@ -127,7 +139,8 @@ def forward_record(
     east, GNSS track or None) of the whole flight, when the caller has them already
     (``core.facts``), else they are computed. Raises ``RequestError`` with
     ``field="loss_time_s"`` when t0 leaves less than one step of forward phase or lies
-    beyond the log.
+    beyond the log. ``by_default``: ``loss_time_s`` is the default rule's (the caller resolved it), so a
+    log that never leaves home is said to be one, not blamed on a loss time the user never gave.
     """
     if flight.samples < 2:
         raise RequestError("the flight has fewer than 2 samples", field="loss_time_s")
@@ -145,6 +158,16 @@ def forward_record(
             f"{MAX_FORWARD_S / 3600:g} h: check the log's time column (a jump or a wrong unit)", field="loss_time_s")
     n = int(round(span / dt_s))
     budget.check_steps(n, f"the forward phase ({span:.6g} s) at dt_s {dt_s:g} s")
+    if n < 1 and (loss_time_s is None or by_default):  # the default rule found no moment worth a return
+        if tracks is None:
+            tracks = (*dead_reckon_from_origin(flight), gnss_track(flight))
+        far = _max_distance(tracks)
+        if far < NEVER_LEFT_M:
+            raise RequestError(f"the drone is never more than {far:.1f} m from its takeoff point in this log: "
+                               "there is no way home to fly")
+        raise RequestError(f"the drone is farthest from home ({far:.1f} m) {span:.2f} s after takeoff, less than "
+                           f"one return step ({dt_s:g} s): GNSS is lost there by default, which leaves no forward "
+                           "phase to fly back; give another loss time")
     if n < 1:
         raise RequestError(
             f"loss time {t0} s leaves no forward phase after takeoff at {t_start:.1f} s", field="loss_time_s"

@@ -33,6 +33,7 @@ DEFAULT_INSTANTS = 60  # DESIGN §6.1
 MAX_INSTANTS = 500
 MIN_DISTANCE_M = 20.0  # [m] DESIGN §6.1: instants only where the drone is farther than this from home
 SUCCESS_M = 20.0  # [m] DESIGN §6.1: "share of instants with e < 20 m"
+TIME_DECIMALS = 9  # [s] loss times in results (here and the rescue's): round off the grid's float noise
 
 
 @dataclass
@@ -139,7 +140,8 @@ def sweep_notes(preps: Sequence[Prepared]) -> list[str]:
 def instant_entry(inst: Instant) -> dict:
     """{"time_s", "distance_m", "wind_source", "recorded_fraction", "calibration_k", "results": [...]}."""
     if inst.prep is None:
-        return {"time_s": inst.time_s, "error": {"code": inst.error.code, "message": str(inst.error)},
+        return {"time_s": round(inst.time_s, TIME_DECIMALS),
+                "error": {"code": inst.error.code, "message": str(inst.error)},
                 "results": []}
     prep = inst.prep
     results = []
@@ -156,7 +158,8 @@ def instant_entry(inst: Instant) -> dict:
             if m.recorded_share is not None:
                 shares.append(m.recorded_share)
         results.append(entry)
-    return {"time_s": prep.rec.time_s, "distance_m": prep.rec.distance_m, "wind_source": prep.scenario.wind_source,
+    return {"time_s": round(prep.rec.time_s, TIME_DECIMALS), "distance_m": prep.rec.distance_m,
+            "wind_source": prep.scenario.wind_source,
             "recorded_fraction": float(np.mean(np.concatenate(shares))) if shares else None,
             "calibration_k": prep.scenario.calibration_k, "results": results}
 

@@ -170,7 +170,7 @@ def prepare_uncached(flight: Flight, preset: str, overrides: dict | None, *, los
         by = "your override" if {"climb_rate", "descent_rate"} & set(overrides) else f"the {preset} preset"
         vertical_source = f"climb {sc.climb_rate:g} m/s, descent {sc.descent_rate:g} m/s set by {by}"
     rec = forward_record(flight, loss_time_s=t0, dt_s=sc.dt_s, k=k_t, truth=sc.truth,
-                         tracks=(facts.dr_north, facts.dr_east, facts.gnss))
+                         tracks=(facts.dr_north, facts.dr_east, facts.gnss), by_default=loss_time_s is None)
     changes: dict = {"calibration_k": float(k_b), "k_true": float(k_t), "u_max": float(u_max)}
     if sc.flow_height_m is None:  # a route with obstacles: the flow method flies at the rescue altitude
         changes["flow_height_m"] = float(rec.up.max()) + sc.rescue_margin_m

@@ -18,7 +18,7 @@
 
 from __future__ import annotations
 
-from datetime import UTC
+from datetime import UTC, datetime
 
 import numpy as np
 
@@ -164,7 +164,9 @@ class _Aligner:
             seg = tau[i, g0[i]:g1[i]]
             idx[i] = g0[i] + np.clip(np.searchsorted(seg, t_f, side="right") - 1, 0, seg.size - 2)
         t0 = np.take_along_axis(tau, idx, axis=1)
-        t1 = np.take_along_axis(tau, idx + 1, axis=1)
+        # the rows outside a run keep idx 0; a (decimated) log of one column has no idx + 1 there
+        idx1 = np.minimum(idx + 1, tau.shape[1] - 1)
+        t1 = np.take_along_axis(tau, idx1, axis=1)
         first = np.take_along_axis(tau, g0[:, None], axis=1)
         last = np.take_along_axis(tau, (g1 - 1)[:, None], axis=1)
         ok = (t_f >= first) & (t_f <= last) & (t1 - t0 <= self.max_gap_s) & run[:, None]
@@ -172,7 +174,7 @@ class _Aligner:
         out = []
         for comp in (an, ae):
             y0 = np.take_along_axis(comp, idx, axis=1)
-            vals = y0 + frac * (np.take_along_axis(comp, idx + 1, axis=1) - y0)
+            vals = y0 + frac * (np.take_along_axis(comp, idx1, axis=1) - y0)
             vals[~ok] = np.nan
             out.append(vals)
         for i in np.flatnonzero(~run):  # not one run, or under two samples: exactly as airflow() does it
@@ -219,6 +221,11 @@ def _search(al: _Aligner, lo: float, hi: float, step: float) -> tuple[float, flo
     return _refine(al, np.arange(a, b + step / 2, step))
 
 
+def _utc(epoch_s: float) -> str:
+    """A time [s since the epoch] as ``YYYY-MM-DD HH:MM:SS`` UTC, for messages."""
+    return datetime.fromtimestamp(epoch_s, UTC).strftime("%Y-%m-%d %H:%M:%S")
+
+
 def attach_airflow(
     flight: Flight, log: AnemometerLog, *, clock_offset_s: float = 0.0, max_lag_s: float = 30.0
 ) -> Flight:
@@ -226,16 +233,20 @@ def attach_airflow(
 
     ``clock_offset_s`` [s] is added to the anemometer clock before anything else (+3.4
     when the logger's clock runs 3.4 s behind the drone's; a logger zone is better given
-    to the parser as ``naive_tz``); ``max_lag_s`` [s] bounds the cross-correlation
+    to the parser as ``naive_tz``, which the CLI and the API do not expose); ``max_lag_s`` [s] bounds the cross-correlation
     refinement around it when both clocks are absolute. Returns ``flight.replace(airflow_north=,
     airflow_east=, airflow_valid=, airflow_meta=)`` [m/s] plus warnings. Raises
     :class:`RequestError` when the log cannot overlap the flight.
     """
     if not (np.isfinite(clock_offset_s) and np.isfinite(max_lag_s) and max_lag_s >= 0):
         raise RequestError("clock_offset_s and max_lag_s must be finite, max_lag_s >= 0", field="max_lag_s")
-    if flight.samples < 2 or log.samples_valid < 2:
-        raise RequestError("need at least two flight samples and two valid anemometer samples",
-                           field="anemometer")
+    if flight.samples < 2:
+        raise RequestError("need at least two flight samples to attach an anemometer log", field="anemometer")
+    if log.samples_valid < MIN_SCORE_SAMPLES:
+        # fewer than this can never overlap the flight on enough samples to be scored, hence placed
+        raise RequestError(f"{log.source}: {log.samples_valid} valid anemometer sample(s); at least "
+                           f"{MIN_SCORE_SAMPLES} are needed to place the log on the flight (a few seconds of "
+                           "recording)", field="anemometer")
     warnings: list[str] = []
     by_time = flight.start_utc is not None and log.has_clock
     if by_time:
@@ -254,10 +265,18 @@ def attach_airflow(
     moving = float(np.nanstd(np.hypot(flight.v_north, flight.v_east))) >= MIN_SPEED_STD_MS
     if by_time:
         lag, score = _search(al, -max_lag_s, max_lag_s, step)
+        overlap = min(flight.t[-1], al.ts[-1]) - max(flight.t[0], al.ts[0])  # [s] at lag 0
+        if not np.isfinite(lag) and overlap > 0:
+            raise RequestError(
+                f"the anemometer log overlaps the flight on only {overlap:.1f} s ({log.samples_valid} valid samples): "
+                "too little to align it; give a log recorded over more of the flight", field="anemometer")
         if not np.isfinite(lag):
             raise RequestError(
-                f"the anemometer log does not overlap the flight within ±{max_lag_s:g} s of the "
-                "absolute clocks: check clock_offset_s and the logger's zone (naive_tz)", field="clock_offset_s")
+                f"the anemometer log does not overlap the flight within ±{max_lag_s:g} s of the absolute clocks "
+                f"(the flight runs {_utc(start.timestamp() + flight.t[0])} to {_utc(start.timestamp() + flight.t[-1])}"
+                f" UTC, the anemometer log {_utc(start.timestamp() + al.ts[0])} to "
+                f"{_utc(start.timestamp() + al.ts[-1])} UTC after the clock offset): check clock_offset_s "
+                "(a logger clock without a zone is read as UTC)", field="clock_offset_s")
         if not moving:
             lag, score = 0.0, al.score(0.0)[0]
             warnings.append("airflow: the drone barely moves, so the lag was not refined by cross-correlation;"

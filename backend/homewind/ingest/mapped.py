@@ -120,6 +120,7 @@ Presets and what they assume:
 
 from __future__ import annotations
 
+import difflib
 import json
 
 import numpy as np
@@ -208,6 +209,11 @@ def resolve_mapping(mapping: str | dict) -> dict:
         if text in PRESETS:
             mapping = {"preset": text}
         else:
+            if not text.startswith(("{", "[")):  # a name, not JSON: a preset misspelt
+                close = difflib.get_close_matches(text, PRESETS, n=1, cutoff=0.3)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise RequestError(f"unknown preset {text[:40]!r}{hint} Presets: {', '.join(PRESETS)}; or give a "
+                                   "JSON column mapping", field="mapping")
             try:
                 mapping = json.loads(text)
             except json.JSONDecodeError as exc:

@@ -168,8 +168,25 @@ def read_table(
             theirs = _to_float_lenient(df.iloc[:, position[other.index]], decimal)[0]
             table.warnings.append(_compare_copies(name, col, other, mine, theirs, lines))
     _drop_empty_rows(table, [r for r in numeric if r not in lenient])
+    short = _cut_off_fields(data, len(columns), delimiter)
+    if short is not None and table.rows:
+        # its last cell may be cut inside a number (12.34 of 12.3456): the row cannot be trusted
+        table.warnings.append(f"line {int(table.lines[-1])} has {short} of the header's {len(columns)} fields and no "
+                              "line end: the file looks cut off (an interrupted download or copy); the line is ignored")
+        table.keep(np.arange(table.rows) < table.rows - 1)
     _check_required(table, name, {r: numeric[r] for r in required if r in numeric})
     return table
+
+
+def _cut_off_fields(data: bytes, width: int, delimiter: str) -> int | None:
+    """The field count of the file's last line when it has no line end and fewer fields than the header
+    (``width``): a file cut off while it was written or copied; None otherwise. Quotes are not parsed:
+    a quoted delimiter only makes the line look wider, never cut."""
+    if not data or data.endswith((b"\n", b"\r")):
+        return None
+    last = data[max(data.rfind(b"\n"), data.rfind(b"\r")) + 1:]
+    fields = last.count(delimiter.encode()) + 1
+    return fields if fields < width and last.strip() else None
 
 
 def _read(data: bytes, name: str, header_line: int, header_offset: int, indices: list[int], fmt: dict,

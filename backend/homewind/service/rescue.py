@@ -210,7 +210,8 @@ def _loss_block(prep: Prepared, runs: Sequence[MethodRun] = ()) -> dict:
         if shares:
             t = np.concatenate(times)
             fraction = float(np.sum(np.concatenate(shares) * t) / np.sum(t)) if np.sum(t) > 0 else 1.0
-    return {"time_s": rec.time_s, "index": rec.index, "distance_m": rec.distance_m,
+    # t0 = takeoff + n·Δt carries float noise (1166.6000000000001): a nanosecond is below any clock
+    return {"time_s": round(rec.time_s, losssweep.TIME_DECIMALS), "index": rec.index, "distance_m": rec.distance_m,
             "believed_north": rec.believed[0], "believed_east": rec.believed[1],
             "true_north": rec.true_start[0], "true_east": rec.true_start[1],
             "forward_drift_m": rec.forward_drift_m, "recorded_fraction": fraction,

@@ -18,10 +18,9 @@ from homewind.api.openapi import bearer
 from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import State
-from homewind.api.storage import Library
+from homewind.api.storage import Library, reading_key
 from homewind.errors import NotFound
 from homewind.flight import Flight
-from homewind.service.bundle import load_options
 from homewind.service.replay import replay as replay_bundle
 
 router = APIRouter(tags=["replay"])
@@ -35,9 +34,17 @@ def library_loader(library: Library):
     """A ``load(record, where)`` for :func:`homewind.service.replay.replay` over the stored flights."""
 
     def same(row: dict, rec: dict) -> bool:
-        return (row["sha256"] == rec.get("sha256")
-                and load_options({"load_params": library.get_load_params(row["id"])}) == load_options(rec)
-                and bool(row["location_stripped"]) == bool(rec.get("location_stripped")))
+        # "read the same way" as the duplicate rule has it (storage.reading_key): an option at its default
+        # counts as absent, so a CLI bundle (clock_offset_s 0, no orientuv) finds the upload of its file
+        # (orientuv "std") and a bundled sample
+        if row["sha256"] != rec.get("sha256"):
+            return False
+        stripped = bool(row["location_stripped"])
+        if stripped != bool(rec.get("location_stripped")):
+            return False
+        has_anemometer = bool((rec.get("sha256") or {}).get("anemometer"))
+        return (reading_key(library.get_load_params(row["id"]), has_anemometer, stripped)
+                == reading_key(rec.get("load_params") or {}, has_anemometer, stripped))
 
     def load(rec: dict, where: str) -> Flight:
         rows = library.list_rows()

@@ -102,6 +102,11 @@ def _fmt(x, digits: int = 2) -> str:
     return "—" if x is None else (f"{x:.{digits}f}" if isinstance(x, float) else html.escape(str(x)))
 
 
+def _percent(share: float | None) -> str:
+    """A share of draws (0–1) as the dashboard writes it: "40 %", "—" when there is none."""
+    return "—" if share is None else f"{100 * share:.0f} %"
+
+
 def _setting(v) -> str:
     return ", ".join(map(str, v)) if isinstance(v, list) else ("null" if v is None else str(v))
 
@@ -124,9 +129,10 @@ def render_report(flight: Flight, row: dict, summary: dict, result: dict, bundle
           fwd.get("drift_max_m"), fwd.get("drift_final_m")]],
     )
     methods = _table(
-        ["method", "median [m]", "p95 [m]", "max [m]", "≤ 10 m", "finished", "feasible"],
+        ["method", "median [m]", "p95 [m]", "max [m]", "≤ 5 m", "≤ 10 m", "≤ 20 m", "finished", "feasible"],
         [[r["method"], r["landing_error_m"]["median"], r["landing_error_m"]["p95"], r["landing_error_m"]["max"],
-          r["success_rate"]["10m"], r["finished_rate"], r["feasible"]] for r in result["results"]],
+          *(_percent(r["success_rate"][k]) for k in ("5m", "10m", "20m")), _percent(r["finished_rate"]),
+          "yes" if r["feasible"] else "no"] for r in result["results"]],
     )
     ran = bundle["request_resolved"]  # every key after the defaults (service.bundle.make_bundle)
     settings = _table(["setting", "value"], [[k, _setting(v)] for k, v in ran.items() if k != "overrides"]
