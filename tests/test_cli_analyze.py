@@ -203,3 +203,15 @@ def test_real_world_refusals_on_stderr(name, needle):
 def test_subtitles_given_as_anemometer_are_refused(realdata):
     expect_bad_input(run_cli(realdata / MINI2, "--anemometer", RW / "dji_video.srt", "--anemometer-rate", "5"),
                      "dji_video.srt:2:", "subtitle")
+
+
+def test_utc_offset_gives_a_local_clock_its_zone(realdata):
+    """TXTlogToCSV's local clock: without --utc-offset the warning asks for it; with it, no warning."""
+    log = realdata / "dji-txtlog2csv-p4p" / "test_drone_log.csv"
+    plain = json.loads(run_cli(log, "--json").stdout)
+    asked = [w for w in plain["flight"]["warnings"] if "--utc-offset" in w]
+    assert len(asked) == 1 and "starts 2018-07-04 09:19:31.403 local" in asked[0]
+    zoned = json.loads(run_cli(log, "--utc-offset", "-7", "--json").stdout)
+    assert not any("--utc-offset" in w for w in zoned["flight"]["warnings"])
+    bad = run_cli(log, "--utc-offset", "15")
+    assert bad.returncode == 2 and bad.stderr.startswith("--utc-offset: ") and bad.stdout == ""

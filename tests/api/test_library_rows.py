@@ -93,6 +93,25 @@ def test_the_airflow_option_is_a_reading_of_its_own(lib_client, realdata):
         assert lib_client.delete(f"/api/flights/{fid}").status_code == 204
 
 
+def test_a_local_wall_clock_gets_its_zone_from_utc_offset_h(lib_client, realdata):
+    """TXTlogToCSV logs local time without a zone: the warning asks for the offset, the upload takes it."""
+    log = (realdata / "dji-txtlog2csv-p4p" / "test_drone_log.csv").read_bytes()
+    plain = lib_client.post("/api/flights", files={"log": ("p4p.csv", log)})
+    assert plain.status_code in (200, 201), plain.text
+    assert plain.json()["flight"]["start_utc"] is None
+    assert any("utc_offset_h" in w for w in plain.json()["summary"]["flight"]["warnings"])
+    zoned = lib_client.post("/api/flights", files={"log": ("p4p.csv", log)}, data={"utc_offset_h": "-7"})
+    assert zoned.status_code == 201, zoned.text   # another reading: its own flight
+    row = zoned.json()["flight"]
+    assert datetime.fromisoformat(row["start_utc"]) == datetime.fromisoformat("2018-07-04T16:19:31.403+00:00")
+    assert not any("utc_offset_h" in w for w in zoned.json()["summary"]["flight"]["warnings"])
+    for data, field in (({"utc_offset_h": "15"}, "utc_offset_h"), ({"utc_offset_h": "soon"}, "utc_offset_h"),
+                        ({"utc_offset_h": "2", "mapping": "cmu-m100"}, "utc_offset_h")):
+        r = lib_client.post("/api/flights", files={"log": ("p4p.csv", log)}, data=data)
+        assert r.status_code == 422 and r.json()["error"]["field"] == field, (data, r.text)
+    assert lib_client.delete(f"/api/flights/{row['id']}").status_code == 204
+
+
 def test_the_upload_documents_both_answers(lib_client):
     op = lib_client.get("/openapi.json").json()["paths"]["/api/flights"]["post"]
     assert {"200", "201"} <= set(op["responses"])

@@ -174,3 +174,33 @@ def test_a_last_line_without_line_end_but_whole_is_kept():
     f = parse_flight_log(data, "steady.csv")
     assert f.samples == parse_flight_log("".join(STEADY).encode(), "steady.csv").samples
     assert not any("cut off" in w for w in f.warnings)
+
+
+def test_gnss_messages_say_what_is_wrong_with_the_position(realdata):
+    """A latitude of 95 is named at its line; renamed lat/lon columns are said to be missing, not 'no fix'."""
+    lines = (realdata / MINI2).read_text().splitlines(keepends=True)
+    row = lines[50].split(",")
+    row[2] = "95.0"
+    wild = parse_flight_log("".join([*lines[:50], ",".join(row), *lines[51:]]).encode(), "lat95.csv")
+    said = [w for w in wild.warnings if "out of range" in w]
+    assert said == [f"1 row(s) with a latitude or longitude out of range (first on line 51: lat 95, lon "
+                    f"{number(float(row[3]))}) marked without a GNSS fix"]
+    clean = parse_flight_log("".join(lines).encode(), "mini2.csv")
+    assert int(wild.gnss_valid.sum()) == int(clean.gnss_valid.sum()) - 1   # that row only
+    renamed = parse_flight_log((lines[0].replace("latitude,longitude", "lat,lon") + "".join(lines[1:])).encode(),
+                               "renamed.csv")
+    assert not renamed.gnss_valid.any()
+    assert any(w.startswith("no row has a latitude and a longitude (the columns are missing or empty)")
+               for w in renamed.warnings)
+
+
+@pytest.mark.parametrize(("path", "dialect", "line"), [
+    (MINI2, "airdata", 1),
+    ("dji-txtlog2csv-p4p/test_drone_log.csv", "txtlog2csv", 1),
+    ("flightreader-m300-excerpt/DJIFlightRecord_2023-11-01_14-04-35.head_excerpt.csv", "flightreader", 2),
+])
+def test_a_flight_log_given_as_the_anemometer_log_is_named_as_one(realdata, path, dialect, line):
+    """The swapped files: not "the lines carry no timestamp", but what the file is and where it goes."""
+    with pytest.raises(ParseError) as exc:
+        parse_trisonica((realdata / path).read_bytes(), "tsm.txt")
+    assert exc.value.line == line and f"this is a DJI flight log ({dialect} export)" in exc.value.message

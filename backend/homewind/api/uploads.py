@@ -26,6 +26,7 @@ TEXT_FIELDS = (
     "clock_offset_s",
     "orientuv",
     "airflow",
+    "utc_offset_h",
     "strip_location",
     "anemometer_order",
     "anemometer_rate_hz",
@@ -144,6 +145,9 @@ async def read_upload(request: Request, *, max_rows: int) -> UploadForm:
             raise RequestError(f"expected one of {', '.join(AIRFLOW_CHOICES)}, got {airflow[:20]!r}", field="airflow")
         if airflow != "auto":  # at its default it is left out, so the stored options read as before
             options["airflow"] = airflow
+        utc_offset = _float(form, "utc_offset_h")
+        if utc_offset is not None:
+            options["utc_offset_h"] = utc_offset  # its range is load_flight's to check (one message)
         if form.get("anemometer_order"):
             order = _json_or_text(str(form["anemometer_order"]), "anemometer_order")
             if isinstance(order, str):

@@ -32,7 +32,7 @@ CLI_FLAGS = {
     "loss_sweep": "--loss-sweep", "alphas": "--alphas", "betas": "--betas", "clock_offset_s": "--clock-offset",
     "orientuv": "--orientuv", "mapping": "--mapping", "airflow": "--airflow", "anemometer": "--anemometer",
     "anemometer_order": "--anemometer-order", "anemometer_rate_hz": "--anemometer-rate",
-    "anemometer_start_utc": "--anemometer-start", "scheduler": "--scheduler",
+    "anemometer_start_utc": "--anemometer-start", "scheduler": "--scheduler", "utc_offset_h": "--utc-offset",
 }
 
 

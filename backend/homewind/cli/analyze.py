@@ -12,7 +12,7 @@ import json
 import re
 import sys
 
-from homewind.cli.rescue import AIRFLOW_HELP
+from homewind.cli.rescue import AIRFLOW_HELP, UTC_OFFSET_HELP
 from homewind.core.airflow import ORIENTUV
 from homewind.errors import RequestError
 from homewind.service.defaults import AIRFLOW_CHOICES
@@ -52,6 +52,7 @@ def register(subparsers) -> None:
     p.add_argument("--anemometer-start", metavar="ISO_TIME",
                    help="UTC time of the first anemometer line without a clock, e.g. 2023-04-19T14:10:05Z")
     p.add_argument("--airflow", choices=AIRFLOW_CHOICES, default="auto", help=AIRFLOW_HELP)
+    p.add_argument("--utc-offset", type=float, metavar="HOURS", help=UTC_OFFSET_HELP)
     p.add_argument("--json", action="store_true", help="print the analyze JSON instead of a table")
     p.set_defaults(func=run)
 
@@ -166,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
         anemometer_rate_hz=args.anemometer_rate,
         anemometer_start_utc=args.anemometer_start,
         airflow=args.airflow,
+        utc_offset_h=args.utc_offset,
     )
     summary = analyze_summary(flight)
     if args.json:

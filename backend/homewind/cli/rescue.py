@@ -35,6 +35,8 @@ PRESET_HELP = ("simulation preset: physical = the wind this log recorded after t
 AIRFLOW_HELP = ("which airflow the drone has: auto = the anemometer where one flew, else the wind from the attitude; "
                 "attitude = the wind from the attitude even when an anemometer flew (what a drone without one "
                 "knows); none = no airflow (default auto)")
+UTC_OFFSET_HELP = ("the zone of the log's local wall clock in hours (FlightReader and TXTlogToCSV export local time "
+                   "without a zone), e.g. -7 for Mountain time in summer: the log's UTC start is then known")
 FIELDS_EPILOG = ("simulator fields for --set FIELD=VALUE (null = the automatic value): "
                  + ", ".join(f.name for f in FIELDS) + ". Their units, ranges and meaning: GET /api/presets "
                  "of `homewind serve` (or its /docs).")
@@ -63,6 +65,7 @@ def _common(p: argparse.ArgumentParser, *, many: bool = False) -> None:
                    help="column mapping for merged research CSVs: nmt-m600p, cmu-m100, a JSON object or a JSON file"
                         + (" (for logs without ::MAPPING)" if many else ""))
     p.add_argument("--airflow", choices=AIRFLOW_CHOICES, default="auto", help=AIRFLOW_HELP)
+    p.add_argument("--utc-offset", metavar="HOURS", help=UTC_OFFSET_HELP)
     p.add_argument("--preset", choices=PRESETS, default=None, help=PRESET_HELP.replace("%(default)s",
                                                                                         DEFAULTS["preset"]))
     p.add_argument("--alpha", metavar="A", help=f"wpm α: weight of the reversed forward speed (default {DEFAULTS['alpha']})")
@@ -231,6 +234,8 @@ def _read_inputs(path: str, args: argparse.Namespace, anemometer: str | None = N
     options = {"mapping": mapping, "clock_offset_s": offset}
     if getattr(args, "airflow", "auto") != "auto":  # left out at its default: bundles read as before
         options["airflow"] = args.airflow
+    if getattr(args, "utc_offset", None) is not None:
+        options["utc_offset_h"] = _number(args.utc_offset, "--utc-offset")
     record = input_record(path, files, {**names, **{k: v for k, v in options.items() if v is not None}})
     return files, names, options, record
 
@@ -415,7 +420,8 @@ def _evaluate_on_cluster(args: argparse.Namespace, req: dict) -> tuple[dict, lis
         for path in (log, anemometer):
             if path is not None and not Path(path).is_file():  # before a cluster starts: a typo is instant
                 raise FileNotFoundError(2, "No such file or directory", path)
-        specs.append(FlightSpec(log, log, anemometer, mapping, offset or 0.0, args.airflow))
+        utc = _number(args.utc_offset, "--utc-offset") if args.utc_offset is not None else None
+        specs.append(FlightSpec(log, log, anemometer, mapping, offset or 0.0, args.airflow, utc))
         if args.bundle is not None:  # the workers read the logs; here only their hashes, for the bundle
             records.append(_read_inputs(log, args, anemometer, mapping)[3])
     with progress.steps(len(specs), f"flying on {args.scheduler}", "flights") as bar:

@@ -29,7 +29,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from homewind.errors import ParseError
+from homewind.errors import ParseError, number
 from homewind.flight import AirflowMeta, Flight
 from homewind.ingest.plausible import check_span, clean_speeds, plausible_rows
 
@@ -158,12 +158,22 @@ def assemble(
         raise ParseError(name, f"only {arrays['t'].size} distinct timestamp(s); at least {MIN_ROWS} are needed")
     check_span(name, arrays["t"], arrays["lines"], time_column)
     lat, lon = arrays["lat"], arrays["lon"]
-    fix = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0.0) & (lon == 0.0))
-    fix &= (np.abs(lat) <= 90.0) & (np.abs(lon) <= 180.0)
-    nofix = int(fix.size - np.count_nonzero(fix))
-    if nofix and np.any(fix):
-        warnings.append(f"{nofix} row(s) without a GNSS fix (lat = lon = 0 or empty) marked invalid")
-    elif nofix:
+    given = np.isfinite(lat) & np.isfinite(lon)
+    blank = ~given | ((lat == 0.0) & (lon == 0.0))  # DJI writes 0, 0 before the first fix
+    wild = ~blank & ((np.abs(lat) > 90.0) | (np.abs(lon) > 180.0))  # no place on Earth: a corrupt cell
+    fix = ~blank & ~wild
+    if wild.any():
+        k = int(np.argmax(wild))
+        warnings.append(f"{int(np.count_nonzero(wild))} row(s) with a latitude or longitude out of range (first on "
+                        f"line {int(arrays['lines'][k])}: lat {number(lat[k])}, lon {number(lon[k])}) marked "
+                        "without a GNSS fix")
+    if blank.any() and fix.any():
+        warnings.append(f"{int(np.count_nonzero(blank))} row(s) without a GNSS fix (lat = lon = 0 or empty) marked "
+                        "invalid")
+    elif not fix.any() and not given.any():
+        warnings.append("no row has a latitude and a longitude (the columns are missing or empty): the flight can "
+                        "be dead-reckoned but not compared with GNSS")
+    elif not fix.any():
         warnings.append("no row has a GNSS fix: the flight can be dead-reckoned but not compared with GNSS")
     start_utc = None
     t0 = float(t[0])

@@ -276,7 +276,8 @@ def _clock(
             if utc_offset_h is None:
                 warnings.append(
                     f"the log's clock is local time without a zone (starts {local:%Y-%m-%d %H:%M:%S.%f}"[:-3]
-                    + " local): start_utc not set; give the UTC offset or a clock offset to align an anemometer"
+                    + " local): start_utc not set; give the clock's UTC offset (--utc-offset, the upload's "
+                    "utc_offset_h) to know it, e.g. to align an anemometer by time"
                 )
                 return None
             return (local - timedelta(hours=utc_offset_h)).replace(tzinfo=UTC).timestamp() - float(t[0])

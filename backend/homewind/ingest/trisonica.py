@@ -27,6 +27,7 @@ the 1-based line and the field.
 
 from __future__ import annotations
 
+import csv
 from dataclasses import dataclass, field
 from datetime import datetime, tzinfo
 from pathlib import Path
@@ -53,6 +54,7 @@ from homewind.ingest.trisonica_records import (  # noqa: F401  (re-exported: the
     start_epoch,
 )
 
+MAX_HEADER_CHARS = 65_536  # a DJI CSV header is a few kB; a longer first line is not one
 MAX_RATE_HZ = 1000.0  # the sensor outputs at most a few tens of Hz; beyond this the rate is a typo
 
 
@@ -167,11 +169,38 @@ def parse_trisonica(
     header = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if header is None:
         raise ParseError(name, "the file is empty: no TriSonica record")
+    _refuse_flight_log(lines, header, name)
     if looks_like_header(lines[header]):
         clock = read_csv(lines, header, col, naive_tz, start_utc)
     else:
         clock = _read_lines(lines, col, order, rate_hz, start_utc, naive_tz)
     return _finish(col, clock, orientuv)
+
+
+def _refuse_flight_log(lines: list[str], first: int, name: str) -> None:
+    """A DJI flight log given as the anemometer log (the swapped files): say so at its header line.
+
+    ``first``: index of the first non-blank line (a ``sep=,`` line before the header is skipped).
+    """
+    from homewind.ingest.columns import split_name
+    from homewind.ingest.detect import detect_dialect
+
+    at = first
+    has_sep = lines[at].strip().strip('"').lower().startswith("sep=")
+    if has_sep:
+        at = next((i for i in range(at + 1, len(lines)) if lines[i].strip()), None)
+        if at is None:
+            return
+    if len(lines[at]) > MAX_HEADER_CHARS:  # no DJI header is this long (a single 1 MB line is data)
+        return
+    try:
+        cells = next(csv.reader([lines[at].strip()]), [])
+    except csv.Error:
+        return
+    dialect = detect_dialect([split_name(c, i) for i, c in enumerate(cells)], has_sep)
+    if dialect is not None:
+        raise ParseError(name, f"this is a DJI flight log ({dialect} export), not a TriSonica anemometer log: give it "
+                               "as the flight log, and the TriSonica file as the anemometer log", line=at + 1)
 
 
 def _read_lines(

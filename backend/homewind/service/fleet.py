@@ -45,6 +45,7 @@ class FlightSpec:
     mapping: str | None = None  # a preset name or the JSON text of a mapping
     clock_offset_s: float = 0.0
     airflow: str = "auto"  # service.flights.load_flight's airflow option
+    utc_offset_h: float | None = None  # and its utc_offset_h
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,7 @@ def _load(spec: FlightSpec | StoredFlightSpec) -> Flight:
 
     mapping = parse_mapping_arg(spec.mapping) if spec.mapping is not None else None
     return load_flight_files(spec.log, spec.anemometer, mapping=mapping, clock_offset_s=spec.clock_offset_s,
-                             airflow=spec.airflow)
+                             airflow=spec.airflow, utc_offset_h=spec.utc_offset_h)
 
 
 def _screen_task(spec: FlightSpec, s: Settings):

@@ -111,6 +111,7 @@ def load_flight(
     anemometer_rate_hz: float | None = None,
     anemometer_start_utc: datetime | str | None = None,
     airflow: str = "auto",
+    utc_offset_h: float | None = None,
 ) -> Flight:
     """Parse a flight log (DJI CSV or mapped CSV) and attach an optional TriSonica log.
 
@@ -138,8 +139,11 @@ def load_flight(
     if anemometer is not None and airflow != "auto":
         raise RequestError(f"airflow={airflow} does not use an anemometer log: give none, or airflow=auto",
                            "airflow")
+    if utc_offset_h is not None and not (math.isfinite(utc_offset_h) and -14.0 <= utc_offset_h <= 14.0):
+        raise RequestError("must be a number of hours from -14 to 14 (the log's local clock against UTC)",
+                           "utc_offset_h")
     start = parse_start_utc(anemometer_start_utc)
-    flight = parse_flight_log(log, log_name, mapping=mapping)
+    flight = parse_flight_log(log, log_name, mapping=mapping, utc_offset_h=utc_offset_h)
     if airflow != "auto":
         return _chosen_airflow(flight, airflow, log_name)
     if anemometer is None:

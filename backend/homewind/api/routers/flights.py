@@ -49,6 +49,9 @@ UPLOAD_BODY = {
                                     "description": "auto = the anemometer where one flew, else the wind from the "
                                                    "attitude; attitude = the wind from the attitude even then; "
                                                    "none = no airflow"},
+                        "utc_offset_h": {"type": "number", "minimum": -14, "maximum": 14,
+                                         "description": "[h] zone of the log's local wall clock (FlightReader, "
+                                                        "TXTlogToCSV): its UTC start is then known"},
                         "strip_location": {"type": "boolean", "description": "keep only local north/east"},
                         "anemometer_order": {"type": "string", "description": "untagged field order, e.g. S,D,U,V,W,T"},
                         "anemometer_rate_hz": {"type": "number", "description": "[Hz] rate of lines without a clock"},
