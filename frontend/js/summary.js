@@ -2,7 +2,7 @@
 // the log's warnings and the one-sentence verdict of a rescue result.
 
 import { h, num, pct, duration, methodInfo } from "./util.js";
-import { fmtDistance, fmtLen, fmtSpeed } from "./units.js";
+import { fmtDistance, fmtLen, fmtSpeed, unitsText } from "./units.js";
 
 function card(label, value, sub, testid) {
   return h("div", { class: "card", "data-testid": testid }, h("div", { class: "label" }, label),
@@ -26,7 +26,7 @@ export function summaryCards(row, summary) {
 function windCard(a, flightInfo) {
   if (!a) {
     const why = (flightInfo.warnings || []).find((w) => w.startsWith("wind from attitude not used"));
-    return card("Wind", "unknown", why ? why.replace("wind from attitude not used: ", "not from the attitude: ")
+    return card("Wind", "unknown", why ? unitsText(why.replace("wind from attitude not used: ", "not from the attitude: "))
       : "no anemometer and no usable attitude: the simulation assumes a constant wind", "card-airflow");
   }
   const value = windText(a.wind_mean_calibrated_north ?? a.wind_mean_north, a.wind_mean_calibrated_east ?? a.wind_mean_east);
@@ -57,7 +57,7 @@ export function warningsBox(summary) {
   if (axisWarning) list.push(axisWarning);
   if (summary?.airflow?.samples_invalid && summary.airflow.source !== "attitude") list.push(`${summary.airflow.samples_invalid} anemometer samples were invalid and ignored.`);
   if (!list.length) return h("div", { id: "warnings" });
-  return h("div", { class: "note warn", id: "warnings" }, h("strong", {}, "Warnings"), h("ul", { style: "margin:4px 0 0; padding-left:20px" }, list.map((w) => h("li", {}, w))));
+  return h("div", { class: "note warn", id: "warnings" }, h("strong", {}, "Warnings"), h("ul", { style: "margin:4px 0 0; padding-left:20px" }, list.map((w) => h("li", {}, unitsText(w)))));
 }
 
 // what each method does, in a pilot's words (the plain sentence under the verdict)

@@ -2,7 +2,7 @@
 // method over every moment of GNSS loss) and the pooled leaderboard (evaluate).
 
 import { h, num, pct, methodCell } from "./util.js";
-import { len, lenUnit, thresholdLabel } from "./units.js";
+import { len, lenUnit, thresholdLabel, unitsText } from "./units.js";
 
 // "Finished" is not "arrived": a retrace method always completes its plan wherever it really
 // is, so the within-5/10/20 m columns are the measure of getting home (the tooltip says so)
@@ -55,7 +55,7 @@ export function resultsTable(results, { id = "results-table", ranked = true } = 
       r.feasible === false
         ? h("td", { colspan: cols.length, class: "text muted" }, "infeasible")
         : cols.map(([, f]) => h("td", {}, f(r)))));
-    const note = [paramText(r), r.note].filter(Boolean).join(" — ");
+    const note = [paramText(r), unitsText(r.note)].filter(Boolean).join(" — ");
     if (note) body.push(h("tr", { class: "note-row", "data-note-for": r.method }, h("td", { colspan: width, class: "text notes" }, note)));
   }
   return h("div", { class: "table-wrap" }, h("table", { id },

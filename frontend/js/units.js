@@ -40,3 +40,50 @@ export function fmtDistance(m, digits = 0) {
 }
 /** A threshold given in metres (5, 10, 20 m) as a label in the display unit. */
 export const thresholdLabel = (m) => (imperial() ? `${Math.round(m / FT)} ft` : `${m} m`);
+
+// --- server-written sentences ("flies home at 20 m above takeoff (σ 0.05 m/s …)")
+// A number (sign, decimals, exponent) or a parenthesised tuple of them ("(3, -2) m/s"), then
+// m, m/s or km as a whole unit: not km/h, m/s², mm, min, ms, "m/sec".
+const NUM = String.raw`[+\-\u2212±]?\d+(?:\.\d+)?(?:[eE][+\-]?\d+)?`;
+const WITH_UNIT = new RegExp(
+  String.raw`(?<![\p{L}\p{N}.])(\(${NUM}(?:,\s*${NUM})*\)|${NUM})(\s?)(m\/s|km|m)(?![\p{L}\p{N}²³\/_])`, "gu");
+const NUM_ONE = new RegExp(NUM, "gu");
+const TO_IMPERIAL = { "m/s": [1 / MPH, "mph"], km: [1000 / FT / 5280, "mi"], m: [1 / FT, "ft"] };
+
+/** Significant digits a number was written with ("20" 2, "0.05" 1, "3.0" 2). */
+function significant(body) {
+  const mantissa = body.replace(/[eE].*$/, "");
+  const digits = mantissa.replace(".", "").replace(/^0+/, "");
+  return Math.max(1, digits.length);
+}
+
+/** One written number in another unit, with at least the precision it was written with. */
+function convertWritten(raw, factor) {
+  const sign = /^[+\-\u2212±]/.test(raw) ? raw[0] : "";
+  const body = sign ? raw.slice(1) : raw;
+  const value = Number(body) * factor;
+  if (!Number.isFinite(value)) return raw;
+  if (/[eE]/.test(body)) return sign + value.toPrecision(significant(body));
+  const decimals = (body.split(".")[1] || "").length;
+  const need = value === 0 ? decimals
+    : Math.max(decimals, significant(body) - Math.floor(Math.log10(Math.abs(value))) - 1);
+  return sign + value.toFixed(Math.min(need, 6));
+}
+
+/**
+ * Text the server wrote (scenario notes, a method's note, warnings, check reasons) in the display
+ * units: with imperial on, every number in m, m/s or km becomes ft, mph or mi ("20 m above takeoff"
+ * -> "66 ft above takeoff", "σ 0.05 m/s" -> "σ 0.11 mph"), keeping at least the precision it was
+ * written with. Other units (s, °, %, km/h, m/s²) and plain numbers stay as they are; metric:
+ * the text unchanged. Error messages are not passed through here: they are shown verbatim.
+ */
+export function unitsText(text) {
+  if (!imperial() || typeof text !== "string") return text;
+  return text.replace(WITH_UNIT, (match, amount, space, unit) => {
+    const [factor, name] = TO_IMPERIAL[unit];
+    const converted = amount.startsWith("(")
+      ? amount.replace(NUM_ONE, (n) => convertWritten(n, factor))
+      : convertWritten(amount, factor);
+    return `${converted}${space}${name}`;
+  });
+}

@@ -109,7 +109,7 @@ export function errorBox(err, title = "The server refused this") {
   if (err.line !== null && err.line !== undefined) where.push(`line ${err.line}`);
   if (err.column !== null && err.column !== undefined) where.push(`column ${err.column}`);
   return h("div", { class: "note error", role: "alert" },
-    h("strong", {}, title),
+    h("strong", { "data-testid": "error-title" }, title),
     h("p", { class: "error-message", "data-testid": "error-message" }, err.message || String(err)),
     where.length ? h("p", { class: "small", "data-testid": "error-where" }, where.join(" · ")) : null);
 }

@@ -138,16 +138,19 @@ def wait_ready(pg, view: str) -> None:
     """Wait until ``view`` is routed and says it is ready (plots drawn, controls enabled).
 
     The view name matters: right after a navigation the previous view's ready flag is still
-    up until the router runs.
+    up until the router runs. On the flight page the flag also drops the moment a setting
+    changes and comes back once the result of the new settings is drawn (or refused), so
+    this waits for that result too.
     """
     pg.wait_for_selector(f"#app[data-view={view}][data-ready=true]", timeout=READY_TIMEOUT_MS)
 
 
 def wait_idle(pg) -> None:
-    """Wait until no rescue request is in flight and the last one has been drawn."""
+    """Wait until no rescue request is pending or in flight and the last one has been drawn
+    (the status is idle and the page's ready flag is up again)."""
     pg.wait_for_function(
         "() => { const s = document.getElementById('rescue-status');"
-        " return s && s.dataset.busy === 'false'; }",
+        " return s && s.dataset.busy === 'false' && document.getElementById('app').dataset.ready === 'true'; }",
         timeout=READY_TIMEOUT_MS,
     )
 

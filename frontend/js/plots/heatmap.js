@@ -14,6 +14,7 @@ export async function drawHeatmap(el, sw, current) {
     // light = small error, dark red = large: plotly.js's own "YlOrRd" runs the other way
     // (dark red at the minimum), which read as "red = best" to a pilot
     { type: "heatmap", x: sw.betas, y: sw.alphas, z: grid(sw.median_error_m), colorscale: ERROR_SCALE,
+      ...(top(grid(sw.median_error_m)) < len(MIN_SPAN_M) ? { zauto: false, zmin: 0, zmax: len(MIN_SPAN_M) } : {}),
       colorbar: { title: { text: `median<br>error [${lenUnit()}]`, side: "right" }, thickness: 12 },
       hovertemplate: `α %{y:.2f}, β %{x:.2f}<br>median error %{z:.1f} ${lenUnit()}<extra></extra>` },
     { type: "scatter", mode: "markers", name: "paper's settings",
@@ -36,6 +37,12 @@ export async function drawHeatmap(el, sw, current) {
   await draw(el, traces, layout);
 }
 
+// The paper preset lands wpm exactly home along α + β = 1: medians of ~1e-14 m (floating-point
+// zero). Left to itself Plotly scales the axis to them and labels it "10f … 70f" (femto): the
+// axis (and the colour bar) always spans at least 0 … 1 m, so such a line reads as 0.
+export const MIN_SPAN_M = 1;
+const top = (values) => Math.max(0, ...values.flat().filter((v) => v !== null && Number.isFinite(v)));
+
 export async function drawLine(el, sw) {
   const settings = sw.paper_settings.filter((p) => Math.abs(p.alpha + p.beta - 1) < 1e-6);
   const traces = [
@@ -47,7 +54,9 @@ export async function drawLine(el, sw) {
   ];
   const layout = baseLayout({
     xaxis: axis("α  (β = 1 − α)", { autorange: "reversed" }),
-    yaxis: axis(`median landing error [${lenUnit()}]`, { rangemode: "tozero" }),
+    // under 1 m everywhere: a fixed 0 … 1 m (3.3 ft) range instead of femto-metre ticks
+    yaxis: axis(`median landing error [${lenUnit()}]`, top(traces.map((t) => t.y)) < len(MIN_SPAN_M)
+      ? { range: [0, len(MIN_SPAN_M)], autorange: false } : { rangemode: "tozero" }),
     uirevision: "line",
   });
   await draw(el, traces, layout);

@@ -14,6 +14,7 @@ export const FLOOR_M = 0.1;
 // reference line: the loss-sweep summary counts the moments landing within 20 m
 const NEAR_M = 20;
 const LOSS_COLOUR = "#b42318";
+const TOP_MARGIN_PX = 52;
 
 // the click handler of each plot element: Plotly.react keeps the element and its listeners,
 // so the handler is bound once and the callback swapped on later draws
@@ -86,6 +87,9 @@ export async function drawLossSweep(el, sweep, lossTime, onPick) {
   }
   const spans = windSpans(instants);
   const layout = baseLayout({
+    // room above the plot for the "GNSS lost at" label below Plotly's mode bar (top right,
+    // ~30 px): with the default 28 px the label of a late loss sat under the buttons
+    margin: { l: 60, r: 16, t: TOP_MARGIN_PX, b: 50 },
     xaxis: axis("flight time of the GNSS loss [s]", { hoverformat: ".1f" }),
     yaxis: axis(`median landing error [${u}]`, { type: "log", dtick: 1, exponentformat: "none" }),
     // one label per moment listing every method: a click anywhere above a moment picks it

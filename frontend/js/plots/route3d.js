@@ -6,6 +6,8 @@ import { len, lenArr, lenUnit } from "../units.js";
 import { positionAt } from "./route2d.js";
 
 const CURSOR = "time cursor";
+// at most this many labels on the up axis
+export const Z_TICKS = 5;
 function cursorTrace(series, t) {
   const pos = t === null ? null : positionAt(series, t);
   return { type: "scatter3d", mode: "markers", name: CURSOR, showlegend: false, hoverinfo: "skip",
@@ -71,7 +73,9 @@ export async function drawRoute3d(el, series, result) {
     margin: { l: 0, r: 0, t: 10, b: 0 },
     legend: { orientation: "h", y: 0, x: 0, font: { size: 11 } },
     scene: {
-      xaxis: { title: { text: `east [${u}]` } }, yaxis: { title: { text: `north [${u}]` } }, zaxis: { title: { text: `up [${u}]` } },
+      xaxis: { title: { text: `east [${u}]` } }, yaxis: { title: { text: `north [${u}]` } }, // the up axis is short (a quarter of the box at least): with Plotly's own
+      // count the labels of 0 … 160 ft (every 20 ft) ran into each other
+      zaxis: { title: { text: `up [${u}]` }, nticks: Z_TICKS },
       aspectmode: "manual",
       aspectratio: { x: xr / big, y: yr / big, z: zRatio },
       camera: { eye: { x: -1.2, y: -1.6, z: 0.9 } },

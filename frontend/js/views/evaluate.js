@@ -11,10 +11,11 @@ import { writeParams } from "../state.js";
 import { h, errorBox, download, toCsv, isAbort, METHODS, METHOD_IDS, duration } from "../util.js";
 import { PRESET_TEXT, PRESETS } from "../controls.js";
 import { pooledTable, resultsTable, sweepSummaryTable } from "../table.js";
+import { thresholdLabel, unitsText } from "../units.js";
 
-// moments per flight of the loss-sweep option: 30 keeps an evaluation of the samples to
-// seconds; the API allows 1..500 with moments × draws ≤ 100 000
-const DEFAULT_INSTANTS = 30;
+// moments per flight of the loss-sweep option: the defaults table's (GET /api/presets ->
+// defaults.loss_sweep_instants, 60 like the CLI and the API); the API allows 1..500 with
+// moments × draws ≤ 100 000
 const MAX_INSTANTS = 500;
 
 /** The state in the link; keys it leaves out take the server's defaults table (GET /api/presets). */
@@ -35,7 +36,7 @@ function readState(params, defaults) {
     // loss_sweep=<moments> in the link turns the option on; absent = the farthest point only
     lossSweep: params.has("loss_sweep"),
     includeRejected: params.get("include_rejected") === "1",
-    instants: Math.max(1, Math.min(MAX_INSTANTS, Math.round(number("loss_sweep", DEFAULT_INSTANTS)))),
+    instants: Math.max(1, Math.min(MAX_INSTANTS, Math.round(number("loss_sweep", defaults.instants)))),
     run: params.get("run") === "1",
   };
 }
@@ -72,7 +73,8 @@ function csvOf(result, names) {
 /** What a flight's stored checks say: rejected (with the reasons), or its warnings. */
 function checkInfo(summary) {
   const checks = summary?.checks || {};
-  return { rejected: checks.verdict === "reject", reasons: checks.reasons || [], warnings: summary?.flight?.warnings || [] };
+  return { rejected: checks.verdict === "reject", reasons: (checks.reasons || []).map(unitsText),
+    warnings: (summary?.flight?.warnings || []).map(unitsText) };
 }
 
 /** A small mark beside a flight's name: rejected by the checks, or how many warnings it has. */
@@ -99,7 +101,7 @@ function leftOutNote(ids, names, verdicts) {
 
 // Until (or unless) GET /api/presets answers: the server's values (service/rescue.py DEFAULTS and
 // EVALUATE_DEFAULTS), so a link without draws/seed asks for what the CLI and the API would use.
-const FALLBACK_DEFAULTS = { preset: "physical", draws: 100, seed: 0, lasso_train: "library" };
+const FALLBACK_DEFAULTS = { preset: "physical", draws: 100, seed: 0, lasso_train: "library", instants: 60 };
 
 function serverDefaults(table) {
   const req = table?.request || {};
@@ -109,13 +111,16 @@ function serverDefaults(table) {
   if (Number.isFinite(req.seed)) out.seed = req.seed;
   const train = table?.evaluate?.lasso_train;
   if (train === "self" || train === "library") out.lasso_train = train;
+  const instants = table?.loss_sweep_instants;
+  if (Number.isInteger(instants) && instants >= 1 && instants <= MAX_INSTANTS) out.instants = instants;
   return out;
 }
 
 export async function render(root, { params, signal }) {
   const table = await api.getPresets().then((p) => p?.defaults).catch(() => null);
   if (signal.aborted) return;
-  const s = readState(params, serverDefaults(table));
+  const defaults = serverDefaults(table);
+  const s = readState(params, defaults);
   root.append(h("div", { class: "page-head" }, h("div", {}, h("h1", {}, "Evaluate methods over flights"),
     h("p", { class: "muted", style: "margin:0" }, "Every chosen method flies home from every chosen flight; the leaderboard pools all draws. LASSO trained on “the library” never sees the flight it is scored on (leave-one-flight-out)."))));
   let rows;
@@ -174,7 +179,7 @@ export async function render(root, { params, signal }) {
     s.lasso_train = trainSel.value;
     s.lossSweep = sweepBox.checked;
     s.includeRejected = includeBox.checked;
-    s.instants = Math.max(1, Math.min(MAX_INSTANTS, Math.round(Number(instantsIn.value) || DEFAULT_INSTANTS)));
+    s.instants = Math.max(1, Math.min(MAX_INSTANTS, Math.round(Number(instantsIn.value) || defaults.instants)));
     instantsIn.disabled = !s.lossSweep;
     showSweepText();
     presetText.textContent = PRESET_TEXT[s.preset];
@@ -192,7 +197,7 @@ export async function render(root, { params, signal }) {
       h("fieldset", { class: "checks", id: "eval-loss-sweep-box" }, h("legend", {}, "Moment of GNSS loss"),
         h("label", { for: "eval-loss-sweep" }, sweepBox, sweepText),
         h("p", { class: "small muted", style: "margin:2px 0 6px" },
-          "Off: each flight loses GNSS at its farthest point from home. On: at many moments spread over the part farther than 20 m from home, and the leaderboard adds e/D over every moment — the honest answer to “could it have come home?”."),
+          `Off: each flight loses GNSS at its farthest point from home. On: at many moments spread over the part farther than ${thresholdLabel(20)} from home, and the leaderboard adds e/D over every moment — the honest answer to “could it have come home?”.`),
         h("div", { style: "max-width:180px" }, h("label", { for: "eval-instants" }, "Moments per flight"), instantsIn)))),
     h("div", { class: "toolbar", style: "margin-top:12px" }, runBtn, csvBtn, status));
   form.addEventListener("change", collect);
@@ -209,7 +214,7 @@ export async function render(root, { params, signal }) {
           : "No moment of this flight could be flown.")
         : h("p", { class: "small muted" }, `GNSS lost at ${(f.loss_time_s ?? 0).toFixed(0)} s, ${(f.distance_m ?? 0).toFixed(0)} m from home.`),
       swept ? sweepSummaryTable(f.results, { id: tableId }) : resultsTable(f.results, { id: tableId }),
-      f.notes?.length ? h("ul", { class: "small muted", style: "margin:6px 0 0; padding-left:20px" }, f.notes.map((n) => h("li", {}, n))) : null,
+      f.notes?.length ? h("ul", { class: "small muted", style: "margin:6px 0 0; padding-left:20px" }, f.notes.map((n) => h("li", {}, unitsText(n)))) : null,
     ];
   }
 

@@ -16,7 +16,7 @@ import { drawHeatmap, drawLine } from "../plots/heatmap.js";
 import { drawCloud } from "../plots/cloud.js";
 import { drawLossSweep, moveLossMarker, setLossSweepCursor, FLOOR_M } from "../plots/losssweep.js";
 import { getConfig } from "../config.js";
-import { fmtDistance, fmtSpeed } from "../units.js";
+import { fmtDistance, fmtSpeed, thresholdLabel, unitsText } from "../units.js";
 
 const DEBOUNCE_MS = 300;
 // points per plotted series (the server downsamples with LTTB): plenty for a 1280 px plot
@@ -28,7 +28,8 @@ const SWEEP_MAX_DRAWS = 20;
 // the loss sweep flies every method at many moments: 60 moments × ≤ 20 draws keeps it to a
 // few seconds (the API allows instants × draws ≤ 100 000)
 const LOSS_MAX_DRAWS = 20;
-const LOSS_INSTANTS = 60;
+// moments of the loss sweep: the defaults table's (GET /api/presets -> defaults.loss_sweep_instants)
+const FALLBACK_LOSS_INSTANTS = 60;
 
 function section(title, id, caption, ...content) {
   return h("section", { class: "panel", id }, h("h2", {}, title), ...content, caption ? h("p", { class: "plot-caption" }, caption) : null);
@@ -50,6 +51,8 @@ export async function render(root, { id, params, signal }) {
   const summary = row.summary || row.analysis || (row.forward ? row : null);
   const presetsInfo = normalisePresets(presetsRaw);
   applyServerDefaults(presetsRaw?.defaults);   // the one defaults table: the CLI, the API and the exports use it too
+  const tableInstants = presetsRaw?.defaults?.loss_sweep_instants;
+  const LOSS_INSTANTS = Number.isInteger(tableInstants) && tableInstants > 0 ? tableInstants : FALLBACK_LOSS_INSTANTS;
   const state = stateFromParams(params);
   writeParams(paramsFromState(state));
   // the base map: only when the server has a tile URL and this flight kept its position
@@ -78,9 +81,9 @@ export async function render(root, { id, params, signal }) {
   const lossBox = h("div", { id: "loss-sweep-results" });   // the summary table, or the refusal
   // shown with the plot it explains
   const lossCaption = h("p", { class: "plot-caption", id: "loss-sweep-caption", hidden: true },
-    "Each point: the median landing error if GNSS had been lost at that flight time. Red dashed line: the loss time used above; click a moment to fly from there. Black dotted: the distance from home at that moment (a method above it landed farther away than it started). Green dotted: 20 m.");
+    `Each point: the median landing error if GNSS had been lost at that flight time. Red dashed line: the loss time used above; click a moment to fly from there. Black dotted: the distance from home at that moment (a method above it landed farther away than it started). Green dotted: ${thresholdLabel(20)}.`);
   const lossFloorNote = h("p", { class: "plot-caption", id: "loss-sweep-floor", hidden: true },
-    `Medians under ${FLOOR_M} m (landing exactly home, as the paper preset does) are drawn at ${FLOOR_M} m; the hover label gives the figure.`);
+    unitsText(`Medians under ${FLOOR_M} m (landing exactly home, as the paper preset does) are drawn at ${FLOOR_M} m; the hover label gives the figure.`));
   let lastResult = null;
   const verdict = h("p", { class: "verdict", id: "verdict", "aria-live": "polite" });
   // the same answer in plain words, for a pilot who has not read the README
@@ -180,7 +183,7 @@ export async function render(root, { id, params, signal }) {
         section("Landing error per method", "results-panel", "Sorted by median landing error; the best row is green. e/D = error ÷ distance from home when GNSS was lost. “Finished” is not “arrived”: a retrace method always completes its plan, wherever it is; the ≤ 5 / 10 / 20 m columns measure arriving. Hover a column or a method name for more.", resultsBox),
         h("section", { class: "panel", id: "loss-sweep-panel" },
           h("div", { class: "toolbar", style: "justify-content:space-between" }, h("h2", { style: "margin:0" }, "Landing error vs moment of GNSS loss"), lossStatus),
-          h("p", { class: "small muted" }, `Could the drone have come home whenever GNSS was lost, not only at the moment above? Every chosen method is flown home from ${LOSS_INSTANTS} moments spread over the part of the flight farther than 20 m from home, at most ${LOSS_MAX_DRAWS} draws each.`),
+          h("p", { class: "small muted" }, `Could the drone have come home whenever GNSS was lost, not only at the moment above? Every chosen method is flown home from ${LOSS_INSTANTS} moments spread over the part of the flight farther than ${thresholdLabel(20)} from home, at most ${LOSS_MAX_DRAWS} draws each.`),
           elLoss,
           lossCaption,
           lossFloorNote,
@@ -371,7 +374,7 @@ export async function render(root, { id, params, signal }) {
     const sc = result.scenario || {};
     const items = [];
     // which wind the return met and why: the first thing to know before trusting a figure
-    if (sc.wind_source_reason) items.push(h("li", { "data-testid": "note-wind" }, h("strong", {}, "Return wind: "), sc.wind_source_reason));
+    if (sc.wind_source_reason) items.push(h("li", { "data-testid": "note-wind" }, h("strong", {}, "Return wind: "), unitsText(sc.wind_source_reason)));
     const rf = result.loss?.recorded_fraction;
     if (rf !== null && rf !== undefined) {
       items.push(h("li", { "data-testid": "note-recorded" }, h("strong", {}, "Recorded wind: "),
@@ -379,15 +382,15 @@ export async function render(root, { id, params, signal }) {
     }
     if (sc.u_max !== null && sc.u_max !== undefined) {
       const why = sc.u_max_source;   // a sentence: rated, demonstrated, or set by the preset / an override
-      items.push(h("li", { "data-testid": "note-umax" }, h("strong", {}, "Top air speed: "), `${fmtSpeed(sc.u_max, 1)}${why ? ` — ${why}` : ""}`));
+      items.push(h("li", { "data-testid": "note-umax" }, h("strong", {}, "Top air speed: "), `${fmtSpeed(sc.u_max, 1)}${why ? ` — ${unitsText(why)}` : ""}`));
     }
-    if (sc.vertical_rates_source) items.push(h("li", { "data-testid": "note-vertical" }, h("strong", {}, "Climb and descent: "), sc.vertical_rates_source));
+    if (sc.vertical_rates_source) items.push(h("li", { "data-testid": "note-vertical" }, h("strong", {}, "Climb and descent: "), unitsText(sc.vertical_rates_source)));
     if (flight.has_airflow && Number.isFinite(sc.k_true) && Number.isFinite(sc.calibration_k)) {
       items.push(h("li", { "data-testid": "note-k" }, h("strong", {}, "Airflow calibration: "),
         `true k ${num(sc.k_true, 3)}, the drone believes ${num(sc.calibration_k, 3)}`
         + (sc.sigma_k ? `, then off by ${pct(sc.sigma_k)} (1σ) in each draw` : "")));
     }
-    for (const n of sc.notes || []) items.push(h("li", {}, n));
+    for (const n of sc.notes || []) items.push(h("li", {}, unitsText(n)));
     notesBox.hidden = !items.length;
     notesBox.replaceChildren(h("strong", {}, "What the simulation assumed for this log"),
       h("ul", { style: "margin:4px 0 0; padding-left:20px" }, items));
@@ -529,7 +532,12 @@ export async function render(root, { id, params, signal }) {
     writeParams(paramsFromState(s));
     showPreset();
     updateExports();
-    // mark the result stale at once, not after the debounce, so nobody reads an old table as new
+    // mark the result stale at once, not after the debounce, so nobody reads an old table as new:
+    // the page is not ready until the result of these settings is drawn (runRescue or
+    // showNoResult raise the flag again), and a request still in flight for the previous
+    // settings is dropped now, so it cannot land and look like the answer to these
+    root.dataset.ready = "false";
+    if (rescueCtl) rescueCtl.abort();
     status.dataset.busy = "true";
     setBusy(status, "Settings changed; recomputing…");
     resultsBox.style.opacity = "0.55";

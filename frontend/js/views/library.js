@@ -5,7 +5,7 @@
 import * as api from "../api.js";
 import { navigate } from "../state.js";
 import { h, $, duration, errorBox, localWhen } from "../util.js";
-import { fmtDistance } from "../units.js";
+import { fmtDistance, unitsText } from "../units.js";
 
 // Column-mapping presets of the merged research logs (DESIGN §2.3); "" = detect the DJI dialect
 // (every DJI CSV export, Litchi, djiparsetxt, raw DJI records up to format version 12);
@@ -55,6 +55,28 @@ const ORIENTUV = [
   ["ati", "ati"],
   ["otsm", "otsm"],
 ];
+
+// the form's settings by the name a 422 gives (error.field), as their labels read
+const FIELD_LABELS = {
+  log: "Flight log", anemometer: "Anemometer log", mapping: "Column mapping", airflow: "Airflow",
+  clock_offset_s: "Anemometer clock offset [s]", anemometer_rate_hz: "Anemometer output rate [Hz]",
+  anemometer_order: "Field order of untagged lines", anemometer_start_utc: "Time of the first anemometer line (UTC)",
+  orientuv: "Anemometer axes (orientuv)",
+};
+
+/** The refusal's title by what the server refused: a file (at a line, column or byte), or a setting of the form. */
+export function uploadErrorTitle(err) {
+  if (err.field) {
+    const key = err.field.split(".")[0];
+    return `This setting was refused: ${FIELD_LABELS[key] || err.field}`;
+  }
+  const offset = err.body?.error?.offset;
+  if (err.file || err.line !== null || err.column !== null || (offset !== undefined && offset !== null)) return "This file could not be read";
+  if (err.status === 401 || err.status === 403) return "This server needs a valid access token";
+  if (err.status === 413) return "This upload is too large";
+  if (err.status === 0) return "The server could not be reached";
+  return "The server refused this upload";
+}
 
 function dropzone(id, title, hint, accept) {
   const input = h("input", { type: "file", id, name: id, accept, class: "visually-hidden-file" });
@@ -191,7 +213,7 @@ function uploadPanel(signal) {
     const asLogged = h("button", { type: "button", id: "open-as-logged" }, "Open as logged");
     const offer = h("div", { class: "note warn", id: "reread-offer", role: "alert" },
       h("strong", {}, `“${row.name}” fits GNSS much better read another way`),
-      h("ul", { style: "margin:4px 0 8px; padding-left:20px" }, why.map((w) => h("li", {}, w))),
+      h("ul", { style: "margin:4px 0 8px; padding-left:20px" }, why.map((w) => h("li", {}, unitsText(w)))),
       h("div", { class: "toolbar" }, again, asLogged));
     asLogged.addEventListener("click", () => navigate("flight", row.id));
     again.addEventListener("click", async () => {
@@ -266,7 +288,7 @@ function uploadPanel(signal) {
     } catch (err) {
       if (signal.aborted) return;
       progressWrap.hidden = true;
-      const box = errorBox(err, "This file could not be read");
+      const box = errorBox(err, uploadErrorTitle(err));
       // a binary file has no lines: a raw flight record's refusal names the byte offset instead
       const offsetAt = err.body?.error?.offset;
       if (offsetAt !== undefined && offsetAt !== null) box.append(h("p", { class: "small", "data-testid": "error-offset" }, `byte offset ${offsetAt}`));
@@ -341,7 +363,7 @@ function flightTable(rows, refresh) {
       }
     });
     return h("tr", { "data-flight-id": row.id },
-      h("td", { class: "text" }, h("a", { href: `#/flight/${encodeURIComponent(row.id)}` }, row.name)),
+      h("td", { class: "text", "data-col": "name" }, h("a", { href: `#/flight/${encodeURIComponent(row.id)}` }, row.name)),
       h("td", { class: "text", "data-col": "when", title: row.start_utc ? `UTC ${row.start_utc}` : "the log has no absolute time, or its position is unknown" }, whenText(row)),
       h("td", { class: "text", "data-col": "aircraft" }, row.aircraft || "—"),
       h("td", { "data-col": "duration" }, duration(row.duration_s)),
