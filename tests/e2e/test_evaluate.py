@@ -65,6 +65,12 @@ def test_evaluate_over_every_moment_shows_e_over_d(page):
     assert not page.locator("#eval-loss-sweep").is_checked()
     assert page.locator("#eval-instants").is_disabled()
     page.check("#eval-loss-sweep")
+    # the moments default to the one defaults table's (the CLI's and the API's), not a number of the page's
+    table = server.json("GET", "/api/presets")[1]["defaults"]["loss_sweep_instants"]
+    assert table == 60
+    assert page.locator("#eval-instants").input_value() == str(table)
+    assert page.locator("#eval-loss-sweep-text").inner_text() == f"Every moment of each flight (loss sweep, {table} moments)"
+    assert f"loss_sweep={table}" in page.url
     page.fill("#eval-instants", "12")
     page.press("#eval-instants", "Tab")
     assert page.locator("#eval-loss-sweep-text").inner_text() == "Every moment of each flight (loss sweep, 12 moments)"

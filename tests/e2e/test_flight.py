@@ -354,3 +354,136 @@ def test_notes_say_which_return_wind_and_air_speed_were_assumed(page):
     wait_idle(page)
     assert "mirror" in page.locator("[data-testid=note-wind]").inner_text()
     assert page.locator("[data-testid=note-recorded]").count() == 0
+
+
+# a number with a metric length or speed unit: what the imperial page must no longer show
+METRIC_AMOUNT = re.compile(r"\d\s?(m/s|km|m)(?![\w²/])")
+
+
+def test_imperial_converts_the_server_sentences(page):
+    """The units switch converts the notes the server writes (scenario notes, a method's note),
+    not only the figures the page formats: no sentence mixes mph and m/s any more."""
+    server = page.server
+    fid = server.sample("gusty")["id"]
+    open_flight(page, fid, "preset=physical&methods=replay,flow&draws=10&seed=3")
+    request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))
+    status, result = server.json("POST", f"/api/flights/{fid}/rescue", request)
+    assert status == 200, result
+    scenario = result["scenario"]
+    flow_note = next(r["note"] for r in result["results"] if r["method"] == "flow")
+    # metric: the server's words as they are
+    assert scenario["u_max_source"] in page.locator("[data-testid=note-umax]").inner_text()
+    assert scenario["vertical_rates_source"] in page.locator("[data-testid=note-vertical]").inner_text()
+    assert flow_note in page.locator("#results-table tr[data-note-for=flow]").inner_text()
+    assert METRIC_AMOUNT.search(flow_note) and METRIC_AMOUNT.search(scenario["u_max_source"])
+
+    page.select_option("#units", "imperial")
+    wait_ready(page, "flight")
+    wait_idle(page)
+    notes = page.locator("#scenario-notes").inner_text()
+    note_row = page.locator("#results-table tr[data-note-for=flow]").inner_text()
+    for text in (notes, note_row, page.locator("#loss-sweep-panel").inner_text()):
+        assert not METRIC_AMOUNT.search(text), METRIC_AMOUNT.search(text)
+    # "flies home at 20 m above takeoff … (σ 0.05 m/s + 2 % of the speed)": 20 m = 66 ft, 0.05 m/s = 0.11 mph
+    assert "flies home at 66 ft above takeoff" in note_row and "(σ 0.11 mph + 2 % of the speed)" in note_row
+    # "climb 3.0 m/s (default), descent 2.0 m/s (default)": 6.7 and 4.5 mph, the rest unchanged
+    vertical = page.locator("[data-testid=note-vertical]").inner_text()
+    assert "climb 6.7 mph" in vertical and "descent 4.5 mph" in vertical and "(default)" in vertical
+    # the p99 in the air-speed sentence matches the figure the page formats itself ("29.1 mph — … p99 29.1 mph")
+    umax = page.locator("[data-testid=note-umax]").inner_text()
+    demo = re.search(r"p99 (\d+\.\d) m/s", scenario["u_max_source"])
+    assert demo, scenario["u_max_source"]
+    assert f"p99 {float(demo.group(1)) / 0.44704:.1f} mph" in umax
+    # seconds, k and plain numbers are left alone: the wind sentence ("39 s of it, k_true 0.724,
+    # … its last 30 s") has no length or speed, so it reads as the server wrote it
+    assert not METRIC_AMOUNT.search(scenario["wind_source_reason"])
+    assert scenario["wind_source_reason"] in notes
+
+    # the one helper, on the cases it must leave alone or convert
+    cases = page.evaluate("""() => import('/js/units.js').then((u) => [
+        '5 km/h and 3 m/s² in 10 ms over 2 min', 'constant: (3, -2.5) m/s', '1.2 km from home', 'RMS 3.2 m).',
+        'mph read as m/s', 'p99 13.0 m/s', '30 s, 40 %, 12°'].map(u.unitsText))""")
+    assert cases == ["5 km/h and 3 m/s² in 10 ms over 2 min", "constant: (7, -5.6) mph", "0.75 mi from home",
+                     "RMS 10.5 ft).", "mph read as m/s", "p99 29.1 mph", "30 s, 40 %, 12°"]
+
+
+def _sweep_ticks(pg) -> list[str]:
+    pg.locator("#sweep-panel").scroll_into_view_if_needed()
+    pg.wait_for_function("() => document.getElementById('sweep-line').dataset.rendered === 'true'"
+                         " && !document.getElementById('sweep-status').classList.contains('busy')", timeout=60_000)
+    return _svg_texts(pg, "#sweep-line .ytick text")
+
+
+def _svg_texts(pg, selector: str) -> list[str]:
+    return pg.evaluate("(sel) => [...document.querySelectorAll(sel)].map((t) => t.textContent)", selector)
+
+
+def test_paper_alpha_beta_line_has_readable_ticks_in_metres_and_feet(page):
+    """Under paper wpm lands exactly home along α + β = 1 (medians ~1e-14 m): the y axis read
+    "10f … 70f" (femto). Plain numbers now, from 0, in metres and in feet."""
+    server = page.server
+    fid = server.sample("gusty")["id"]
+    for units in ("metric", "imperial"):
+        open_flight(page, fid, f"preset=paper&{FAST}&units={units}")
+        ticks = _sweep_ticks(page)
+        line = page.evaluate("document.getElementById('sweep-line').data[0].y")
+        assert max(line) < 0.01, line   # the case of the report: floating-point zero
+        assert len(ticks) >= 3, ticks
+        assert all(re.fullmatch(r"\d+(\.\d+)?", t) for t in ticks), (units, ticks)
+        assert ticks[0] == "0"
+        assert float(ticks[-1]) >= (1 if units == "metric" else 3), ticks   # spans 1 m / 3.3 ft
+        # the colour bar of the heat map: no SI prefixes either
+        bar = _svg_texts(page, "#heatmap .colorbar .cbaxis text")
+        assert bar and all(re.fullmatch(r"[\d.,]+", t) for t in bar), bar
+
+
+def test_3d_up_axis_labels_do_not_crowd_in_feet(page):
+    """In feet the up axis of the 3D route had a label every 20 ft (0 … 160), piled on each other."""
+    server = page.server
+    fid = server.sample("gusty")["id"]
+    for units in ("imperial", "metric"):
+        open_flight(page, fid, f"{FAST}&route=3d&units={units}")
+        page.wait_for_selector("#route3d[data-rendered=true]")
+        labels = page.evaluate("document.getElementById('route3d')._fullLayout.scene._scene.axesOptions.ticks[2].map(t => t.text)")
+        assert 2 <= len(labels) <= 5, (units, labels)
+        title = page.evaluate("document.getElementById('route3d').layout.scene.zaxis.title.text")
+        assert title == ("up [ft]" if units == "imperial" else "up [m]")
+
+
+def test_ready_flag_drops_while_a_change_is_recomputed(page):
+    """`#app[data-ready]` stayed "true" under "Settings changed; recomputing…": a script reading
+    the verdict right after switching to paper got the physical figures."""
+    server = page.server
+    fid = server.sample("gusty")["id"]
+    open_flight(page, fid, f"preset=physical&{FAST}")
+    physical = page.locator("#verdict").inner_text()
+    # every time the flag goes up, note which preset produced the result on screen
+    page.evaluate("""() => {
+        window.__readyLog = [];
+        const app = document.getElementById('app');
+        new MutationObserver(() => {
+            const req = document.getElementById('rescue-status').dataset.request;
+            window.__readyLog.push([app.dataset.ready, req ? JSON.parse(req).preset : null,
+                                    document.getElementById('verdict').textContent]);
+        }).observe(app, { attributes: true, attributeFilter: ['data-ready'] });
+    }""")
+    page.select_option("#preset", "paper")
+    assert page.evaluate("document.getElementById('app').dataset.ready") == "false"   # at once, not after the debounce
+    assert "recomputing" in page.locator("#rescue-status").inner_text()
+    wait_ready(page, "flight")
+    log = page.evaluate("window.__readyLog")
+    assert log[0][0] == "false" and log[-1][0] == "true", log
+    ups = [entry for entry in log if entry[0] == "true"]
+    assert all(preset == "paper" for _, preset, _ in ups), log   # never up with the physical result
+    assert page.locator("#verdict").inner_text() != physical
+    # a change of a change: two quick steps, the flag comes up once, with the last one
+    page.evaluate("window.__readyLog = []")
+    page.focus("#alpha")
+    page.keyboard.press("ArrowLeft")
+    page.keyboard.press("ArrowLeft")
+    wait_ready(page, "flight")
+    wait_idle(page)
+    request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))
+    assert request["alpha"] == pytest.approx(0.88)
+    ups = [entry for entry in page.evaluate("window.__readyLog") if entry[0] == "true"]
+    assert len(ups) == 1, ups

@@ -65,6 +65,8 @@ def test_bad_file_shows_the_server_message_and_page_stays_usable(page):
     expected = body["error"]
     message = upload_refused(page, bad)
     assert message.inner_text() == expected["message"]   # verbatim
+    # a file refused at a line and column: the title says so
+    assert page.locator("#upload-error [data-testid=error-title]").inner_text() == "This file could not be read"
     where = page.locator("#upload-error [data-testid=error-where]").inner_text()
     assert f"line {expected['line']}" in where
     assert expected["column"] in where
@@ -167,6 +169,10 @@ def test_airflow_choice_reaches_the_server_and_its_refusal_points_at_it(page, re
     page.wait_for_selector("#upload-error [data-testid=error-message]")
     assert "airflow" in page.locator("#upload-error").inner_text()
     assert page.locator("#airflow").get_attribute("aria-invalid") == "true"
+    # refused for the setting, not the file: the title names the setting, the message stays the server's
+    assert page.locator("#upload-error [data-testid=error-title]").inner_text() == "This setting was refused: Airflow"
+    assert page.locator("#upload-error [data-testid=error-message]").inner_text().startswith(
+        "airflow: airflow=none does not use an anemometer log")
     page.click("#anemometer-file-clear")
     page.set_input_files("#log-file", str(realdata / "cmu-m100-energy" / "flight_16.csv"))
     page.select_option("#mapping", "cmu-m100")
@@ -178,3 +184,66 @@ def test_airflow_choice_reaches_the_server_and_its_refusal_points_at_it(page, re
     flight_id = page.url.split("#/flight/")[1].split("?")[0]
     row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
     assert row["airflow_source"] == "attitude"
+
+
+def test_refused_options_are_titled_by_the_setting_not_the_file(page, tmp_path):
+    """A 422 about the form's settings (a clock that puts the anemometer log nowhere near the
+    flight, an anemometer log given with a merged log that already carries airflow) is not
+    "This file could not be read": the title names the setting, the server's message is verbatim."""
+    page.goto(page.server.base + "/#/library")
+    wait_ready(page, "library")
+    page.watch.allow_console("status of 422")
+    title = page.locator("#upload-error [data-testid=error-title]")
+    message = page.locator("#upload-error [data-testid=error-message]")
+
+    page.set_input_files("#log-file", str(SAMPLES / "gusty" / "flight.csv"))
+    page.set_input_files("#anemometer-file", str(SAMPLES / "gusty" / "anemometer.txt"))
+    page.fill("#clock-offset", "90000")   # a day off: no overlap with the flight
+    page.click("#upload-button")
+    message.wait_for()
+    assert title.inner_text() == "This setting was refused: Anemometer clock offset [s]"
+    assert message.inner_text().startswith("clock_offset_s: the anemometer log does not overlap the flight")
+    assert page.locator("#upload-error [data-testid=error-where]").count() == 0   # no file, line or column
+
+    # a merged log that carries its own airflow, plus an anemometer log
+    merged = tmp_path / "merged-airflow.csv"
+    merged.write_text("Seconds,Vx,Vy,Vz,Yaw,U,V\n" + "".join(
+        f"{0.2 * i:.1f},1.0,0.5,0.0,10,0.3,1.1\n" for i in range(200)))
+    page.set_input_files("#log-file", str(merged))
+    page.select_option("#mapping", "custom")
+    page.fill("#mapping-json", json.dumps({"time": "Seconds", "v_north": "Vx", "v_east": "Vy", "v_up": "Vz",
+                                           "yaw": "Yaw", "airflow_right": "U", "airflow_forward": "V"}))
+    page.fill("#clock-offset", "0")
+    page.click("#upload-button")
+    page.locator("#upload-error [data-testid=error-message]:has-text('already carries airflow')").wait_for()
+    assert title.inner_text() == "This setting was refused: Anemometer log"
+    assert message.inner_text() == ("anemometer: merged-airflow.csv already carries airflow (a merged log); "
+                                    "give no separate anemometer log")
+
+
+def test_flights_table_fits_its_panel_at_1400_px(browser, server):
+    """A long file name and a long zone name used to push the table past its panel at a 1400 px
+    window (the Log column cut off behind a scroll bar): the name and the date wrap instead."""
+    name = "DJIFlightRecord_2024-05-14_[11-30-12]_Mavic-3-Enterprise_north-field-survey.csv"
+    payload = (SAMPLES / "gusty" / "flight.csv").read_bytes() + b"\n"   # not the sample's bytes
+    status, body = server.upload(SAMPLES / "gusty" / "flight.csv", name=name, payload=payload)
+    assert status in (200, 201), body
+    pg = open_page(browser, server, viewport=(1400, 900))
+    try:
+        pg.goto(server.base + "/#/library")
+        wait_ready(pg, "library")
+        pg.locator("#flights-table").wait_for()
+        box = pg.evaluate("""() => {
+            const wrap = document.querySelector('#flights .table-wrap');
+            const panel = document.getElementById('flights').getBoundingClientRect();
+            const log = document.querySelector('#flights-table button[data-sort=dialect]').getBoundingClientRect();
+            const cells = [...document.querySelectorAll('#flights-table tbody tr:first-child td')];
+            return { scroll: wrap.scrollWidth, client: wrap.clientWidth, panelRight: panel.right, logRight: log.right,
+                     lastRight: Math.max(...cells.map((c) => c.getBoundingClientRect().right)) };
+        }""")
+        assert box["scroll"] <= box["client"], box          # nothing to scroll to
+        assert box["logRight"] <= box["panelRight"], box    # the Log column inside the panel
+        assert box["lastRight"] <= box["panelRight"], box   # and the Delete column too
+        assert pg.locator(f"#flights-table a:text-is('{name}')").count() == 1
+    finally:
+        check_page(pg, "library-table-1400")

@@ -175,3 +175,25 @@ def test_flight_that_never_leaves_home_shows_the_refusal(browser, tmp_path):
         assert pg.locator("#loss-sweep-results [data-testid=error-message]").inner_text() == refusal["error"]["message"]
         assert pg.locator("#loss-sweep").is_hidden()
         check_page(pg, "test_flight_that_never_leaves_home_shows_the_refusal")
+
+
+def test_gnss_lost_label_is_not_under_the_mode_bar(page):
+    """A late loss put the "GNSS lost at" label at the top right, under Plotly's mode bar."""
+    server = page.server
+    fid = server.sample("gusty")["id"]
+    duration = server.json("GET", f"/api/flights/{fid}")[1]["flight"]["duration_s"]
+    open_flight(page, fid, f"{QUERY}&loss_time_s={duration - 5:.0f}")
+    open_loss_sweep(page)
+    page.locator("#loss-sweep").hover()   # the mode bar shows on hover
+    page.locator("#loss-sweep .modebar").wait_for(state="visible")
+    boxes = page.evaluate("""() => {
+        const plot = document.getElementById('loss-sweep');
+        const label = [...plot.querySelectorAll('.annotation')].find((a) => a.textContent.startsWith('GNSS lost at'));
+        const box = (el) => { const r = el.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+        return { label: box(label), modebar: box(plot.querySelector('.modebar')), plot: box(plot) };
+    }""")
+    lx0, ly0, lx1, ly1 = boxes["label"]
+    mx0, my0, mx1, my1 = boxes["modebar"]
+    assert lx1 > mx0, boxes           # the case of the report: the label under the bar's buttons, horizontally
+    assert ly0 >= my1 or ly1 <= my0, boxes   # now below it
+    assert boxes["plot"][1] <= ly0, boxes    # and still inside the plot's box
