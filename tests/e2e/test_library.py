@@ -66,7 +66,7 @@ def test_bad_file_shows_the_server_message_and_page_stays_usable(page):
     message = upload_refused(page, bad)
     assert message.inner_text() == expected["message"]   # verbatim
     # a file refused at a line and column: the title says so
-    assert page.locator("#upload-error [data-testid=error-title]").inner_text() == "This file could not be read"
+    assert page.locator("#upload-error .note.error > strong").inner_text() == "This file could not be read"
     where = page.locator("#upload-error [data-testid=error-where]").inner_text()
     assert f"line {expected['line']}" in where
     assert expected["column"] in where
@@ -170,7 +170,7 @@ def test_airflow_choice_reaches_the_server_and_its_refusal_points_at_it(page, re
     assert "airflow" in page.locator("#upload-error").inner_text()
     assert page.locator("#airflow").get_attribute("aria-invalid") == "true"
     # refused for the setting, not the file: the title names the setting, the message stays the server's
-    assert page.locator("#upload-error [data-testid=error-title]").inner_text() == "This setting was refused: Airflow"
+    assert page.locator("#upload-error .note.error > strong").inner_text() == "This setting was refused: Airflow"
     assert page.locator("#upload-error [data-testid=error-message]").inner_text().startswith(
         "airflow: airflow=none does not use an anemometer log")
     page.click("#anemometer-file-clear")
@@ -193,7 +193,7 @@ def test_refused_options_are_titled_by_the_setting_not_the_file(page, tmp_path):
     page.goto(page.server.base + "/#/library")
     wait_ready(page, "library")
     page.watch.allow_console("status of 422")
-    title = page.locator("#upload-error [data-testid=error-title]")
+    title = page.locator("#upload-error .note.error > strong")
     message = page.locator("#upload-error [data-testid=error-message]")
 
     page.set_input_files("#log-file", str(SAMPLES / "gusty" / "flight.csv"))
