@@ -74,7 +74,9 @@ function convertWritten(raw, factor) {
  * Text the server wrote (scenario notes, a method's note, warnings, check reasons) in the display
  * units: with imperial on, every number in m, m/s or km becomes ft, mph or mi ("20 m above takeoff"
  * -> "66 ft above takeoff", "σ 0.05 m/s" -> "σ 0.11 mph"), keeping at least the precision it was
- * written with. Other units (s, °, %, km/h, m/s²) and plain numbers stay as they are; metric:
+ * written with. Only the number right before the unit is read: a list such as "5 / 10 / 20 m"
+ * would convert its last number only (the server writes none; the page builds its own such
+ * lists from thresholdLabel). Other units (s, °, %, km/h, m/s²) and plain numbers stay as they are; metric:
  * the text unchanged. Error messages are not passed through here: they are shown verbatim.
  */
 export function unitsText(text) {

@@ -382,6 +382,8 @@ def test_imperial_converts_the_server_sentences(page):
     wait_idle(page)
     notes = page.locator("#scenario-notes").inner_text()
     note_row = page.locator("#results-table tr[data-note-for=flow]").inner_text()
+    # the page's own sentences around them follow too
+    assert "the ≤ 16 / 33 / 66 ft columns measure arriving" in page.locator("#results-panel").inner_text()
     for text in (notes, note_row, page.locator("#loss-sweep-panel").inner_text()):
         assert not METRIC_AMOUNT.search(text), METRIC_AMOUNT.search(text)
     # "flies home at 20 m above takeoff … (σ 0.05 m/s + 2 % of the speed)": 20 m = 66 ft, 0.05 m/s = 0.11 mph

@@ -16,7 +16,7 @@ import { drawHeatmap, drawLine } from "../plots/heatmap.js";
 import { drawCloud } from "../plots/cloud.js";
 import { drawLossSweep, moveLossMarker, setLossSweepCursor, FLOOR_M } from "../plots/losssweep.js";
 import { getConfig } from "../config.js";
-import { fmtDistance, fmtSpeed, thresholdLabel, unitsText } from "../units.js";
+import { fmtDistance, fmtSpeed, lenUnit, thresholdLabel, unitsText } from "../units.js";
 
 const DEBOUNCE_MS = 300;
 // points per plotted series (the server downsamples with LTTB): plenty for a 1280 px plot
@@ -180,7 +180,7 @@ export async function render(root, { id, params, signal }) {
             h("div", { class: "toolbar", style: "justify-content:space-between" }, h("h2", { style: "margin:0" }, "Route"), tabs),
             el2d, el3d, caption2d, caption3d),
           section("Where the draws landed", "cloud-panel", "Each dot is one draw, relative to home. Solid circle: CEP50 (half the draws land inside); dotted: R95. Click a legend entry to hide a method.", elCloud)),
-        section("Landing error per method", "results-panel", "Sorted by median landing error; the best row is green. e/D = error ÷ distance from home when GNSS was lost. “Finished” is not “arrived”: a retrace method always completes its plan, wherever it is; the ≤ 5 / 10 / 20 m columns measure arriving. Hover a column or a method name for more.", resultsBox),
+        section("Landing error per method", "results-panel", `Sorted by median landing error; the best row is green. e/D = error ÷ distance from home when GNSS was lost. “Finished” is not “arrived”: a retrace method always completes its plan, wherever it is; the ≤ ${[5, 10, 20].map((m) => thresholdLabel(m).split(" ")[0]).join(" / ")} ${lenUnit()} columns measure arriving. Hover a column or a method name for more.`, resultsBox),
         h("section", { class: "panel", id: "loss-sweep-panel" },
           h("div", { class: "toolbar", style: "justify-content:space-between" }, h("h2", { style: "margin:0" }, "Landing error vs moment of GNSS loss"), lossStatus),
           h("p", { class: "small muted" }, `Could the drone have come home whenever GNSS was lost, not only at the moment above? Every chosen method is flown home from ${LOSS_INSTANTS} moments spread over the part of the flight farther than ${thresholdLabel(20)} from home, at most ${LOSS_MAX_DRAWS} draws each.`),
