@@ -247,3 +247,28 @@ def test_flights_table_fits_its_panel_at_1400_px(browser, server):
         assert pg.locator(f"#flights-table a:text-is('{name}')").count() == 1
     finally:
         check_page(pg, "library-table-1400")
+
+
+def test_a_local_clock_gets_its_zone_from_the_form(page, realdata):
+    """TXTlogToCSV logs local time without a zone: the form's zone field reaches the server (the row then
+    has a UTC start), and an impossible zone is refused under that field's name."""
+    server = page.server
+    page.goto(server.base + "/#/library")
+    wait_ready(page, "library")
+    page.watch.allow_console("status of 422")
+    log = realdata / "dji-txtlog2csv-p4p" / "test_drone_log.csv"
+    page.set_input_files("#log-file", str(log))
+    page.fill("#utc-offset", "15")
+    page.click("#upload-button")
+    page.locator("#upload-error [data-testid=error-message]").wait_for()
+    assert page.locator("#upload-error .note.error > strong").inner_text() == \
+        "This setting was refused: Flight log's clock zone [h from UTC]"
+    assert page.locator("#utc-offset").get_attribute("aria-invalid") == "true"
+    page.fill("#utc-offset", "-7")
+    assert page.locator("#utc-offset").get_attribute("aria-invalid") is None   # a new value clears the mark
+    page.click("#upload-button")
+    open_uploaded(page)
+    wait_ready(page, "flight")
+    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
+    assert row["start_utc"].startswith("2018-07-04T16:19:31")

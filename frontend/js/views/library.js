@@ -61,7 +61,7 @@ const FIELD_LABELS = {
   log: "Flight log", anemometer: "Anemometer log", mapping: "Column mapping", airflow: "Airflow",
   clock_offset_s: "Anemometer clock offset [s]", anemometer_rate_hz: "Anemometer output rate [Hz]",
   anemometer_order: "Field order of untagged lines", anemometer_start_utc: "Time of the first anemometer line (UTC)",
-  orientuv: "Anemometer axes (orientuv)",
+  orientuv: "Anemometer axes (orientuv)", utc_offset_h: "Flight log's clock zone [h from UTC]",
 };
 
 /** The refusal's title by what the server refused: a file (at a line, column or byte), or a setting of the form. */
@@ -131,6 +131,9 @@ function uploadPanel(signal) {
       "Which column is time, v_north, v_east, v_up or v_down, height, yaw, lat, lon, airflow_right / airflow_forward, with units (time_unit, speed_unit, height_unit…). Example: ", h("code", {}, MAPPING_EXAMPLE)));
   mapping.addEventListener("change", () => { mappingJsonBox.hidden = mapping.value !== "custom"; });
   const offset = h("input", { type: "number", id: "clock-offset", name: "clock_offset_s", value: "0", step: "0.1", "aria-describedby": "clock-offset-help" });
+  // a log whose wall clock is local time without a zone (FlightReader, TXTlogToCSV): its warning asks for this
+  const utcOffset = h("input", { type: "number", id: "utc-offset", name: "utc_offset_h", min: "-14", max: "14", step: "0.25",
+    placeholder: "the log's own", "aria-describedby": "utc-offset-help" });
   const orient = h("select", { id: "orientuv", name: "orientuv" }, ORIENTUV.map(([v, t]) => h("option", { value: v }, t)));
   const airflow = h("select", { id: "airflow", name: "airflow", "aria-describedby": "airflow-help" },
     AIRFLOW.map(([v, t]) => h("option", { value: v }, t)));
@@ -155,7 +158,11 @@ function uploadPanel(signal) {
       h("div", {}, h("label", { for: "mapping" }, "Column mapping ", h("span", { class: "hint" }, "(merged logs)")), mapping),
       h("div", {}, h("label", { for: "airflow" }, "Airflow"), airflow,
         h("div", { class: "small muted", id: "airflow-help" },
-          "The wind from the attitude estimates the wind from the drone's tilt: choose it to see what a drone without an anemometer knows.")),
+          "The wind from the attitude estimates the wind from the drone's tilt: choose it to see what a drone without an anemometer knows."))),
+    h("div", { class: "row" },
+      h("div", {}, h("label", { for: "utc-offset" }, "Flight log's clock zone [h from UTC]"), utcOffset,
+        h("div", { class: "small muted", id: "utc-offset-help" },
+          "Only for a log whose clock is local time without a zone (FlightReader, TXTlogToCSV: its warning says so), e.g. −7 for UTC−7.")),
       h("div", {}, h("label", { for: "clock-offset" }, "Anemometer clock offset [s]"), offset,
         h("div", { class: "small muted", id: "clock-offset-help" },
           "Seconds added to the anemometer timestamps to match the flight log's UTC clock (e.g. −25200 for a logger on UTC−7). Cross-correlation then refines it."))),
@@ -179,12 +186,13 @@ function uploadPanel(signal) {
   // a new choice makes the previous refusal stale: take it off the page
   const clearError = () => {
     errors.replaceChildren();
-    for (const el of [mapping, mappingJson, rate, start, airflow]) el.removeAttribute("aria-invalid");
+    for (const el of [mapping, mappingJson, rate, start, airflow, utcOffset]) el.removeAttribute("aria-invalid");
   };
   log.input.addEventListener("change", clearError);
   anemo.input.addEventListener("change", clearError);
   mapping.addEventListener("change", clearError);
   airflow.addEventListener("change", clearError);
+  utcOffset.addEventListener("input", clearError);
   mappingJson.addEventListener("input", clearError);
   rate.addEventListener("input", clearError);
 
@@ -202,6 +210,7 @@ function uploadPanel(signal) {
     }
     if (mappingText) data.append("mapping", mappingText);
     if (airflow.value !== "auto") data.append("airflow", airflow.value);
+    if (utcOffset.value.trim()) data.append("utc_offset_h", utcOffset.value.trim());
     return data;
   };
 
@@ -305,6 +314,7 @@ function uploadPanel(signal) {
       }
       if (err.field === "anemometer_start_utc") start.setAttribute("aria-invalid", "true");
       if (err.field === "airflow") airflow.setAttribute("aria-invalid", "true");
+      if (err.field === "utc_offset_h") utcOffset.setAttribute("aria-invalid", "true");
       errors.replaceChildren(box);
     } finally {
       button.disabled = false;
