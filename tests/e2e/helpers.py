@@ -194,6 +194,19 @@ def upload_refused(pg, path):
     return message
 
 
+def shown_flight_id(pg) -> str:
+    """The id of the flight the page shows (from its ``#/flight/<id>?...`` URL)."""
+    return pg.url.split("#/flight/")[1].split("?")[0]
+
+
+def screen_result(pg, flight_id: str) -> dict:
+    """The API's own answer to the request the flight page sent last (its ``data-request``)."""
+    request = json.loads(pg.locator("#rescue-status").get_attribute("data-request"))
+    status, result = pg.server.json("POST", f"/api/flights/{flight_id}/rescue", request)
+    assert status == 200, result
+    return result
+
+
 def open_uploaded(pg) -> None:
     """After pressing Upload: wait for the new flight's view, or, when the library already had these
     files (issue 12: nothing is added, the page links to the stored flight), follow that link."""

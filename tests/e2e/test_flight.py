@@ -11,7 +11,7 @@ from urllib.parse import parse_qs, urlsplit
 import pytest
 from lxml import etree
 
-from tests.e2e.helpers import check_page, open_flight, open_page, wait_idle, wait_ready
+from tests.e2e.helpers import check_page, open_flight, open_page, screen_result, wait_idle, wait_ready
 
 pytestmark = pytest.mark.e2e
 
@@ -339,9 +339,7 @@ def test_notes_say_which_return_wind_and_air_speed_were_assumed(page):
     server = page.server
     fid = server.sample("gusty")["id"]
     open_flight(page, fid, "methods=triangle&draws=5&seed=2")
-    request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))
-    status, result = server.json("POST", f"/api/flights/{fid}/rescue", request)
-    assert status == 200, result
+    result = screen_result(page, fid)
     scenario = result["scenario"]
     assert scenario["wind_source_reason"] in page.locator("[data-testid=note-wind]").inner_text()
     umax = page.locator("[data-testid=note-umax]").inner_text()
@@ -366,9 +364,7 @@ def test_imperial_converts_the_server_sentences(page):
     server = page.server
     fid = server.sample("gusty")["id"]
     open_flight(page, fid, "preset=physical&methods=replay,flow&draws=10&seed=3")
-    request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))
-    status, result = server.json("POST", f"/api/flights/{fid}/rescue", request)
-    assert status == 200, result
+    result = screen_result(page, fid)
     scenario = result["scenario"]
     flow_note = next(r["note"] for r in result["results"] if r["method"] == "flow")
     # metric: the server's words as they are

@@ -7,7 +7,15 @@ import json
 import pytest
 
 from tests.conftest import SAMPLES
-from tests.e2e.helpers import check_page, open_page, open_uploaded, upload_refused, wait_idle, wait_ready
+from tests.e2e.helpers import (
+    check_page,
+    open_page,
+    open_uploaded,
+    shown_flight_id,
+    upload_refused,
+    wait_idle,
+    wait_ready,
+)
 
 pytestmark = pytest.mark.e2e
 
@@ -34,7 +42,7 @@ def test_upload_real_log_renders_2d_and_3d_routes(page, realdata):
     wait_idle(page)
     assert page.locator("#flight-name").inner_text() == "test_drone_log.csv"
 
-    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    flight_id = shown_flight_id(page)
     row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
     request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))
     n = _routes(server, flight_id, request)
@@ -181,7 +189,7 @@ def test_airflow_choice_reaches_the_server_and_its_refusal_points_at_it(page, re
     page.click("#upload-button")
     open_uploaded(page)
     wait_ready(page, "flight")
-    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    flight_id = shown_flight_id(page)
     row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
     assert row["airflow_source"] == "attitude"
 
@@ -269,6 +277,6 @@ def test_a_local_clock_gets_its_zone_from_the_form(page, realdata):
     page.click("#upload-button")
     open_uploaded(page)
     wait_ready(page, "flight")
-    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    flight_id = shown_flight_id(page)
     row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
     assert row["start_utc"].startswith("2018-07-04T16:19:31")

@@ -16,7 +16,7 @@ from urllib.parse import parse_qs, urlsplit
 import pytest
 
 from tests.e2e.conftest import running_server
-from tests.e2e.helpers import check_page, open_flight, open_page, wait_idle, wait_ready
+from tests.e2e.helpers import check_page, open_flight, open_page, screen_result, wait_idle, wait_ready
 
 pytestmark = pytest.mark.e2e
 
@@ -135,9 +135,7 @@ def test_simulation_notes_of_a_log_without_airflow_are_shown(page, realdata):
     assert status in (200, 201), body   # 200: another test stored this log already (issue 12: no copy)
     fid = body["flight"]["id"]
     open_flight(page, fid, FAST)
-    request = json.loads(page.locator("#rescue-status").get_attribute("data-request"))
-    status, result = server.json("POST", f"/api/flights/{fid}/rescue", request)
-    assert status == 200, result
+    result = screen_result(page, fid)
     notes = result["scenario"]["notes"]
     assert notes, "expected the server to note the missing airflow"
     # the server's notes, after the lines the page writes itself (return wind, air speed)

@@ -10,7 +10,14 @@ import pytest
 
 from tests.conftest import TEST_DATA
 from tests.e2e.conftest import running_server
-from tests.e2e.helpers import check_page, open_page, upload_in_library, upload_refused, wait_ready
+from tests.e2e.helpers import (
+    check_page,
+    open_page,
+    shown_flight_id,
+    upload_in_library,
+    upload_refused,
+    wait_ready,
+)
 
 pytestmark = pytest.mark.e2e
 
@@ -99,7 +106,7 @@ def test_custom_json_mapping_field(rw_page):
     page.click("#upload-button")
     page.wait_for_url("**/#/flight/**")
     wait_ready(page, "flight")
-    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    flight_id = shown_flight_id(page)
     row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
     assert row["dialect"] == "mapped" and row["has_airflow"] is True
 
@@ -109,7 +116,7 @@ def test_raw_record_opens_and_a_broken_one_names_its_byte(rw_page, tmp_path):
     upload_in_library(page, RW / "raw_v8.txt")
     page.wait_for_url("**/#/flight/**")
     wait_ready(page, "flight")
-    flight_id = page.url.split("#/flight/")[1].split("?")[0]
+    flight_id = shown_flight_id(page)
     summary = server.json("GET", f"/api/flights/{flight_id}")[1]["summary"]
     assert summary["flight"]["dialect"] == "dji-txt" and summary["flight"]["record_version"] == 8
 
