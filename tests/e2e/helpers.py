@@ -199,6 +199,14 @@ def shown_flight_id(pg) -> str:
     return pg.url.split("#/flight/")[1].split("?")[0]
 
 
+def upload_and_open(pg) -> dict:
+    """Press Upload, follow to the flight (new, or the stored one it duplicates) and return its library row."""
+    pg.click("#upload-button")
+    open_uploaded(pg)
+    wait_ready(pg, "flight")
+    return pg.server.json("GET", f"/api/flights/{shown_flight_id(pg)}")[1]["flight"]
+
+
 def screen_result(pg, flight_id: str) -> dict:
     """The API's own answer to the request the flight page sent last (its ``data-request``)."""
     request = json.loads(pg.locator("#rescue-status").get_attribute("data-request"))

@@ -12,6 +12,7 @@ from tests.e2e.helpers import (
     open_page,
     open_uploaded,
     shown_flight_id,
+    upload_and_open,
     upload_refused,
     wait_idle,
     wait_ready,
@@ -186,12 +187,7 @@ def test_airflow_choice_reaches_the_server_and_its_refusal_points_at_it(page, re
     page.select_option("#mapping", "cmu-m100")
     page.select_option("#airflow", "attitude")
     assert page.locator("#airflow").get_attribute("aria-invalid") is None   # a new choice clears the mark
-    page.click("#upload-button")
-    open_uploaded(page)
-    wait_ready(page, "flight")
-    flight_id = shown_flight_id(page)
-    row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
-    assert row["airflow_source"] == "attitude"
+    assert upload_and_open(page)["airflow_source"] == "attitude"
 
 
 def test_refused_options_are_titled_by_the_setting_not_the_file(page, tmp_path):
@@ -274,9 +270,4 @@ def test_a_local_clock_gets_its_zone_from_the_form(page, realdata):
     assert page.locator("#utc-offset").get_attribute("aria-invalid") == "true"
     page.fill("#utc-offset", "-7")
     assert page.locator("#utc-offset").get_attribute("aria-invalid") is None   # a new value clears the mark
-    page.click("#upload-button")
-    open_uploaded(page)
-    wait_ready(page, "flight")
-    flight_id = shown_flight_id(page)
-    row = server.json("GET", f"/api/flights/{flight_id}")[1]["flight"]
-    assert row["start_utc"].startswith("2018-07-04T16:19:31")
+    assert upload_and_open(page)["start_utc"].startswith("2018-07-04T16:19:31")
