@@ -119,6 +119,13 @@ function dropzone(id, title, hint, accept) {
   return { zone, input };
 }
 
+/** One setting of the upload form: its label, the control, and a help line (``${id}-help``, which the
+ * control names in its aria-describedby) when there is one. */
+function field(control, label, help) {
+  return h("div", {}, h("label", { for: control.id }, label), control,
+    help ? h("div", { class: "small muted", id: `${control.id}-help` }, help) : null);
+}
+
 function uploadPanel(signal) {
   const log = dropzone("log-file", "Flight log (required)", "DJI flight-log CSV or a merged research CSV", ".csv,.txt,text/csv");
   const anemo = dropzone("anemometer-file", "Anemometer log (optional)", "TriSonica Mini log: timestamped lines, or bare lines plus their rate (below)", ".txt,.log,.csv");
@@ -155,29 +162,23 @@ function uploadPanel(signal) {
     h("h2", {}, "Add a flight"),
     h("div", { class: "grid-2" }, log.zone, anemo.zone),
     h("div", { class: "row" },
-      h("div", {}, h("label", { for: "mapping" }, "Column mapping ", h("span", { class: "hint" }, "(merged logs)")), mapping),
-      h("div", {}, h("label", { for: "airflow" }, "Airflow"), airflow,
-        h("div", { class: "small muted", id: "airflow-help" },
-          "The wind from the attitude estimates the wind from the drone's tilt: choose it to see what a drone without an anemometer knows."))),
+      field(mapping, ["Column mapping ", h("span", { class: "hint" }, "(merged logs)")]),
+      field(airflow, "Airflow",
+        "The wind from the attitude estimates the wind from the drone's tilt: choose it to see what a drone without an anemometer knows.")),
     h("div", { class: "row" },
-      h("div", {}, h("label", { for: "utc-offset" }, "Flight log's clock zone [h from UTC]"), utcOffset,
-        h("div", { class: "small muted", id: "utc-offset-help" },
-          "Only for a log whose clock is local time without a zone (FlightReader, TXTlogToCSV: its warning says so), e.g. −7 for UTC−7.")),
-      h("div", {}, h("label", { for: "clock-offset" }, "Anemometer clock offset [s]"), offset,
-        h("div", { class: "small muted", id: "clock-offset-help" },
-          "Seconds added to the anemometer timestamps to match the flight log's UTC clock (e.g. −25200 for a logger on UTC−7). Cross-correlation then refines it."))),
+      field(utcOffset, "Flight log's clock zone [h from UTC]",
+        "Only for a log whose clock is local time without a zone (FlightReader, TXTlogToCSV: its warning says so), e.g. −7 for UTC−7."),
+      field(offset, "Anemometer clock offset [s]",
+        "Seconds added to the anemometer timestamps to match the flight log's UTC clock (e.g. −25200 for a logger on UTC−7). Cross-correlation then refines it.")),
     h("div", { class: "row" },
-      h("div", {}, h("label", { for: "anemometer-rate" }, "Anemometer output rate [Hz]"), rate,
-        h("div", { class: "small muted", id: "anemometer-rate-help" },
-          "Only for a log of bare sensor lines without timestamps (e.g. 5); it is then aligned to the flight by cross-correlation.")),
-      h("div", {}, h("label", { for: "anemometer-order" }, "Field order of untagged lines"), order,
-        h("div", { class: "small muted", id: "anemometer-order-help" },
-          "Only when the lines carry numbers without the S, D, U… tags: the order of the fields, comma-separated."))),
+      field(rate, "Anemometer output rate [Hz]",
+        "Only for a log of bare sensor lines without timestamps (e.g. 5); it is then aligned to the flight by cross-correlation."),
+      field(order, "Field order of untagged lines",
+        "Only when the lines carry numbers without the S, D, U… tags: the order of the fields, comma-separated.")),
     h("div", { class: "row" },
-      h("div", {}, h("label", { for: "anemometer-start" }, "Time of the first anemometer line (UTC)"), start,
-        h("div", { class: "small muted", id: "anemometer-start-help" },
-          "Only for bare lines with a rate: ISO-8601, e.g. 2023-04-19T14:10:05Z. Without it they are placed by cross-correlation alone.")),
-      h("div", {}, h("label", { for: "orientuv" }, "Anemometer axes (orientuv)"), orient),
+      field(start, "Time of the first anemometer line (UTC)",
+        "Only for bare lines with a rate: ISO-8601, e.g. 2023-04-19T14:10:05Z. Without it they are placed by cross-correlation alone."),
+      field(orient, "Anemometer axes (orientuv)"),
       h("div", { style: "align-self:end; padding-top:10px" }, button)),
     mappingJsonBox,
     progressWrap,
