@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import re
+from urllib.parse import parse_qs, urlsplit
 
 import pytest
 
@@ -79,6 +80,23 @@ def test_rows_show_when_what_and_how_far_and_sort_and_filter(page):
     page.click("button[data-sort=name]")
     names = _rows(page)
     assert names == sorted(names, key=str.lower)
+
+    # the sort and the filter live in the URL: a reload, a copied link and Back restore them
+    page.click("button[data-sort=distance]")
+    page.click("button[data-sort=distance]")   # ascending
+    page.fill("#flight-filter", "a")
+    params = parse_qs(urlsplit(page.url.replace("#/library", "")).query)
+    assert params["sort"] == ["distance"] and params["dir"] == ["asc"] and params["q"] == ["a"]
+    shown = _rows(page)
+    page.reload()
+    wait_ready(page, "library")
+    assert page.locator("#flight-filter").input_value() == "a" and _rows(page) == shown
+    assert page.locator("th:has(button[data-sort=distance])").get_attribute("aria-sort") == "ascending"
+    page.click(f"#flights tr[data-flight-id='{mine['alpha calm.csv']['id']}'] [data-col=name] a")
+    wait_ready(page, "flight")
+    page.go_back()
+    wait_ready(page, "library")
+    assert _rows(page) == shown and "q=a" in page.url
 
 
 def test_a_file_already_in_the_library_links_to_it(page, tmp_path):

@@ -3,7 +3,7 @@
 // A refused upload shows the server's message verbatim with its file / line / column.
 
 import * as api from "../api.js";
-import { navigate } from "../state.js";
+import { navigate, readHash, writeParams } from "../state.js";
 import { h, $, duration, errorBox, localWhen } from "../util.js";
 import { fmtDistance, unitsText } from "../units.js";
 
@@ -335,7 +335,27 @@ const COLUMNS = [
   { key: "airflow", label: "Airflow from", text: true, value: (r) => r.airflow_source || null },
   { key: "dialect", label: "Log", text: true, value: (r) => r.dialect || null },
 ];
-const view = { sort: "when", dir: -1, filter: "" };   // newest first; kept while the page lives
+const DEFAULT_VIEW = { sort: "when", dir: -1 };   // newest first
+const view = { ...DEFAULT_VIEW, filter: "" };   // kept while the page lives, and in the URL
+
+/** The table's sort and filter from the URL (``#/library?sort=distance&dir=asc&q=mini``), where it says. */
+function readView() {
+  const { params } = readHash();
+  if (COLUMNS.some((c) => c.key === params.get("sort"))) view.sort = params.get("sort");
+  if (["asc", "desc"].includes(params.get("dir"))) view.dir = params.get("dir") === "asc" ? 1 : -1;
+  if (params.has("q")) view.filter = params.get("q");
+}
+
+/** The table's sort and filter into the URL, so a link or Back restores them (defaults left out). */
+function writeView() {
+  const p = {};
+  if (view.sort !== DEFAULT_VIEW.sort || view.dir !== DEFAULT_VIEW.dir) {
+    p.sort = view.sort;
+    p.dir = view.dir > 0 ? "asc" : "desc";
+  }
+  if (view.filter.trim()) p.q = view.filter;
+  writeParams(p);
+}
 
 const whenText = (r) => (r.local_start ? localWhen(r.local_start, r.timezone) : "time unknown");
 /** Everything a filter word may match in a row (what the row shows, plus the zone). */
@@ -390,6 +410,7 @@ function flightTable(rows, refresh) {
     btn.addEventListener("click", () => {
       view.dir = sorted ? -view.dir : (c.text && c.key !== "when" ? 1 : -1);
       view.sort = c.key;
+      writeView();
       refresh(false);
     });
     return h("th", { class: c.text ? "text" : "", "aria-sort": sorted ? (view.dir > 0 ? "ascending" : "descending") : "none" }, btn);
@@ -411,6 +432,8 @@ export async function render(root, { signal }) {
     h("div", { class: "stack" }, uploadPanel(signal), samplesBox, listBox));
 
   let lastRows = null;
+  readView();
+  writeView();
   const filterBox = h("input", { type: "search", id: "flight-filter", placeholder: "name, date, aircraft, airflow…",
     value: view.filter, "aria-label": "Filter the flights" });
   const tools = h("div", { class: "library-tools" },
@@ -421,6 +444,7 @@ export async function render(root, { signal }) {
       `${own.length} flight${own.length === 1 ? "" : "s"}`));
   filterBox.addEventListener("input", () => {
     view.filter = filterBox.value;
+    writeView();
     if (lastRows) refresh(false);
   });
   const refresh = async (fetchAgain = true) => {
