@@ -41,8 +41,10 @@ def test_a_scheduler_that_does_not_answer_is_a_503_naming_it(serve):
     from tests.api.conftest import free_port
 
     address = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
-    s = serve(env={"HOMEWIND_DASK_SCHEDULER": address}, samples=True)
+    # a refused connection is retried until the connect timeout: 1 s here, not the default 10 s
+    s = serve(env={"HOMEWIND_DASK_SCHEDULER": address, "HOMEWIND_DASK_CONNECT_TIMEOUT_S": "1"}, samples=True)
     ids = [r["id"] for r in httpx.get(s.url + "/api/flights").json()["flights"]][:2]
     got = httpx.post(s.url + "/api/evaluate", json={"flight_ids": ids, "draws": 1}, timeout=120)
     assert got.status_code == 503, got.text
     assert got.json()["error"]["code"] == "cluster_unavailable" and address in got.json()["error"]["message"]
+    assert "within 1 s" in got.json()["error"]["message"]  # the setting reached the worker that connects

@@ -36,3 +36,10 @@ def test_bad_scheduler_names_the_field():
         with pytest.raises(RequestError) as exc:
             client_for(bad)
         assert exc.value.field == "scheduler"
+
+
+def test_the_connect_timeout_defaults_to_ten_seconds():
+    from homewind.api.settings import Settings
+    from homewind.service.fleet import CONNECT_TIMEOUT_S
+
+    assert CONNECT_TIMEOUT_S == 10.0 and Settings().dask_connect_timeout_s == CONNECT_TIMEOUT_S

@@ -42,7 +42,9 @@ class Settings(BaseSettings):
     worker process resident above this after a call is replaced, so the memory of a peak goes back to
     the system (0 = never). ``dask_scheduler``: ``POST /api/evaluate`` runs one task per flight on this
     dask.distributed cluster (``tcp://HOST:PORT``, or ``local:N`` for a cluster of N processes started
-    per request) whose workers read this data dir; unset, the evaluation runs on one analysis worker. ``log_level``: of the ``homewind``
+    per request) whose workers read this data dir; unset, the evaluation runs on one analysis worker.
+    ``dask_connect_timeout_s`` [s]: how long that ``tcp://`` scheduler may take to answer before the
+    request is a 503 ``cluster_unavailable``. ``log_level``: of the ``homewind``
     loggers, among them the one JSON line per request (``homewind.access``, at ``info``). ``flight_cache_size`` /
     ``result_cache_size``: parsed flights / rendered rescue and sweep responses kept in memory. ``api_token``: when set,
     every POST/DELETE needs ``Authorization: Bearer <token>``. ``cors_origins``: a JSON list
@@ -68,6 +70,7 @@ class Settings(BaseSettings):
     max_work: int = Field(DEFAULT_MAX_ELEMENT_STEPS, ge=1)
     analysis_isolation: Literal["process", "thread"] = "process"
     dask_scheduler: str | None = None
+    dask_connect_timeout_s: float = Field(10.0, gt=0)  # service.fleet.CONNECT_TIMEOUT_S
     # [MiB] a worker idles at ~250 MB and a 1 000-draw rescue of a 60-minute flight peaks at ~330 MB
     # (bench_rescue); a worker past 1 GiB has kept a peak nobody needs any more
     analysis_worker_max_rss_mb: int = Field(1024, ge=0)

@@ -112,8 +112,10 @@ class _Remote(HomewindError):
         self.code, self.field = code, field
 
 
-def client_for(scheduler: str):
-    """A ``distributed.Client`` for ``scheduler``: "local", "local:N" or an address ("tcp://HOST:PORT")."""
+def client_for(scheduler: str, connect_timeout_s: float | None = None):
+    """A ``distributed.Client`` for ``scheduler``: "local", "local:N" or an address ("tcp://HOST:PORT");
+    ``connect_timeout_s`` [s]: how long an address may take to answer before ClusterUnavailable (None:
+    CONNECT_TIMEOUT_S; the server's HOMEWIND_DASK_CONNECT_TIMEOUT_S)."""
     from distributed import Client, LocalCluster
 
     if scheduler == "local" or scheduler.startswith("local:"):
@@ -128,16 +130,20 @@ def client_for(scheduler: str):
         return Client(cluster)
     if "://" not in scheduler:
         raise RequestError(f"expected local, local:N or tcp://HOST:PORT, got {scheduler!r}", field="scheduler")
+    if connect_timeout_s is None:
+        connect_timeout_s = CONNECT_TIMEOUT_S
     try:
-        return Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        return Client(scheduler, timeout=connect_timeout_s)
     except (OSError, TimeoutError) as exc:
-        raise ClusterUnavailable(f"no Dask scheduler answers at {scheduler} within {CONNECT_TIMEOUT_S:g} s "
+        raise ClusterUnavailable(f"no Dask scheduler answers at {scheduler} within {connect_timeout_s:g} s "
                                  f"({type(exc).__name__}: {exc})") from None
 
 
 def evaluate_paths(specs: Sequence[FlightSpec | StoredFlightSpec], request: dict, scheduler: str = "local",
-                   progress: Callable[[int, int], None] | None = None, client=None) -> dict:
-    """``run_evaluate`` over ``specs`` on a Dask cluster (module docstring); the same JSON shape and numbers."""
+                   progress: Callable[[int, int], None] | None = None, client=None,
+                   connect_timeout_s: float | None = None) -> dict:
+    """``run_evaluate`` over ``specs`` on a Dask cluster (module docstring); the same JSON shape and numbers.
+    ``connect_timeout_s``: see :func:`client_for`."""
     from distributed import as_completed
 
     from homewind.service.rescue import clean, evaluate_request, evaluate_scenario
@@ -146,7 +152,7 @@ def evaluate_paths(specs: Sequence[FlightSpec | StoredFlightSpec], request: dict
     if not specs:
         raise RequestError("give at least one flight", field="flights")
     own = client is None
-    client = client_for(scheduler) if own else client
+    client = client_for(scheduler, connect_timeout_s) if own else client
     try:
         screened = client.gather(client.map(_screen_task, list(specs), s=s, pure=False))
         models = library_models([st for _, st in screened], s)

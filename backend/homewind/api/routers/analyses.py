@@ -152,17 +152,20 @@ async def loss_sweep(flight_id: str, body: Annotated[LossSweepRequest, Body(open
     return await _flight_analysis(state, request, "loss-sweep", flight_id, body.as_request())
 
 
-def evaluate_task(lib: Library, ids: list[str], req: dict, scheduler: str | None = None) -> bytes:
+def evaluate_task(lib: Library, ids: list[str], req: dict, scheduler: str | None = None,
+                  connect_timeout_s: float | None = None) -> bytes:
     """The evaluation of stored flights ``ids``, with its bundle, as JSON: the task a worker runs.
 
     ``scheduler`` (``HOMEWIND_DASK_SCHEDULER``): one Dask task per flight on that cluster, whose
-    workers read the stored arrays from this data dir (service.fleet); the same numbers."""
+    workers read the stored arrays from this data dir (service.fleet); the same numbers.
+    ``connect_timeout_s`` (``HOMEWIND_DASK_CONNECT_TIMEOUT_S``): how long that scheduler may take to answer
+    (None: service.fleet.CONNECT_TIMEOUT_S)."""
     names = [lib.get_row(i)["name"] for i in ids]
     if scheduler:
         from homewind.service.fleet import StoredFlightSpec, evaluate_paths
 
         specs = [StoredFlightSpec(n, str(lib.data_dir), str(lib.db_path), i) for n, i in zip(names, ids, strict=True)]
-        result = evaluate_paths(specs, req, scheduler=scheduler)
+        result = evaluate_paths(specs, req, scheduler=scheduler, connect_timeout_s=connect_timeout_s)
     else:
         result = rescue_service.run_evaluate([(n, lib.load_flight(i)) for n, i in zip(names, ids, strict=True)], req)
     for entry, flight_id in zip(result.get("flights", []), ids, strict=False):
@@ -179,6 +182,7 @@ async def evaluate(body: EvaluateRequest, state: State, request: Request) -> Ren
     from N loss moments."""
     ids = list(dict.fromkeys(body.flight_ids))  # a flight named twice is evaluated once
     return RenderedJSON(await state.runner.run(evaluate_task, ids, body.as_request(), state.settings.dask_scheduler,
+                                               state.settings.dask_connect_timeout_s,
                                                what="the evaluation", gone=disconnected(request), heavy=True))
 
 
