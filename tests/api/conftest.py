@@ -151,13 +151,17 @@ class Server:
 
 @pytest.fixture
 def serve(tmp_path):
-    """Factory: ``serve(data_dir=None, env=None, samples=False, log_level="warning") -> Server`` (started; stopped
-    after the test)."""
+    """Factory: ``serve(data_dir=None, env=None, samples=False, log_level="warning", library=None) -> Server``
+    (started; stopped after the test). ``library``: a data dir copied into the server's first (a server with
+    ``samples=True`` on a copy of ``sample_library`` finds them loaded and skips loading them: the same library
+    as its own first start makes, ~1.3 s sooner)."""
     servers = []
 
     def start(data_dir: Path | None = None, env: dict | None = None, samples: bool = False,
-              log_level: str | None = "warning") -> Server:
+              log_level: str | None = "warning", library: Path | None = None) -> Server:
         data_dir = data_dir or tmp_path / f"serve{len(servers)}"
+        if library is not None:  # e.g. sample_library: the samples as data, without parsing them again at start
+            copy_library(library, data_dir)
         s = Server(data_dir, tmp_path / f"serve{len(servers)}.log", env=env, samples=samples, log_level=log_level)
         servers.append(s)
         return s.start()

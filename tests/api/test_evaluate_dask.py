@@ -37,12 +37,13 @@ def test_evaluate_on_a_local_dask_cluster_matches_in_process(serve, realdata):
     assert "error" in there["flights"][2]
 
 
-def test_a_scheduler_that_does_not_answer_is_a_503_naming_it(serve):
+def test_a_scheduler_that_does_not_answer_is_a_503_naming_it(serve, sample_library):
     from tests.api.conftest import free_port
 
     address = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
     # a refused connection is retried until the connect timeout: 1 s here, not the default 10 s
-    s = serve(env={"HOMEWIND_DASK_SCHEDULER": address, "HOMEWIND_DASK_CONNECT_TIMEOUT_S": "1"}, samples=True)
+    s = serve(env={"HOMEWIND_DASK_SCHEDULER": address, "HOMEWIND_DASK_CONNECT_TIMEOUT_S": "1"}, samples=True,
+              library=sample_library)
     ids = [r["id"] for r in httpx.get(s.url + "/api/flights").json()["flights"]][:2]
     got = httpx.post(s.url + "/api/evaluate", json={"flight_ids": ids, "draws": 1}, timeout=120)
     assert got.status_code == 503, got.text

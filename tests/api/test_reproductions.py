@@ -40,8 +40,8 @@ def with_small_rescue(url: str, fid: str, send) -> tuple[httpx.Response, httpx.R
     return out["heavy"], out["small"], order
 
 
-def test_reproductions_get_clear_answers_and_the_server_stays_free(serve, tmp_path):
-    s = serve(env={"HOMEWIND_ANALYSIS_TIMEOUT_S": str(TIMEOUT_S)}, samples=True)
+def test_reproductions_get_clear_answers_and_the_server_stays_free(serve, sample_library, tmp_path):
+    s = serve(env={"HOMEWIND_ANALYSIS_TIMEOUT_S": str(TIMEOUT_S)}, samples=True, library=sample_library)
     fid = survey_id(s.url)
     assert httpx.post(f"{s.url}/api/flights/{fid}/rescue", json=SMALL, timeout=60).status_code == 200
     flights_before = len(httpx.get(s.url + "/api/flights").json()["flights"])

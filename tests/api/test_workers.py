@@ -140,8 +140,8 @@ def survey_id(url: str) -> str:
     return next(r["id"] for r in rows if r["name"] == "survey")
 
 
-def test_past_the_deadline_a_504_an_idle_cpu_and_others_served(serve):
-    s = serve(env={"HOMEWIND_ANALYSIS_TIMEOUT_S": "3"}, samples=True)
+def test_past_the_deadline_a_504_an_idle_cpu_and_others_served(serve, sample_library):
+    s = serve(env={"HOMEWIND_ANALYSIS_TIMEOUT_S": "3"}, samples=True, library=sample_library)
     fid = survey_id(s.url)
     small = {"preset": "paper", "draws": 1}
     assert httpx.post(f"{s.url}/api/flights/{fid}/rescue", json=small, timeout=30).status_code == 200
@@ -155,8 +155,8 @@ def test_past_the_deadline_a_504_an_idle_cpu_and_others_served(serve):
     assert idle_cpu(s.proc.pid) < IDLE_CPU_S
 
 
-def test_a_client_that_leaves_stops_its_work(serve):
-    s = serve(samples=True)
+def test_a_client_that_leaves_stops_its_work(serve, sample_library):
+    s = serve(samples=True, library=sample_library)
     fid = survey_id(s.url)
     with pytest.raises(httpx.ReadTimeout):
         httpx.post(f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=1.0)
@@ -165,8 +165,8 @@ def test_a_client_that_leaves_stops_its_work(serve):
     assert again.status_code == 200
 
 
-def test_a_worker_killed_mid_request_gives_a_500_that_says_so(serve):
-    s = serve(samples=True)
+def test_a_worker_killed_mid_request_gives_a_500_that_says_so(serve, sample_library):
+    s = serve(samples=True, library=sample_library)
     fid = survey_id(s.url)
     with ThreadPoolExecutor(1) as ex:
         heavy = ex.submit(httpx.post, f"{s.url}/api/flights/{fid}/loss-sweep", json=HEAVY_LOSS_SWEEP, timeout=60)
