@@ -75,7 +75,7 @@ def running_server(data_dir: Path, *extra_args: str, token: str = "", env: dict[
                 pass
             if time.monotonic() > deadline:
                 pytest.fail(f"homewind serve did not answer /api/health within {SERVER_START_TIMEOUT_S} s")
-            time.sleep(0.3)
+            time.sleep(0.05)  # a local health check costs ~1 ms: poll often, answer as soon as it is up
         yield Server(base, data_dir, proc)
     finally:
         proc.terminate()

@@ -124,10 +124,12 @@ def open_page(browser, server, viewport=(1280, 800)):
 
 
 def check_page(pg, shot_name: str) -> None:
-    """Save a full-page screenshot, close the page, fail on foreign requests or JS errors."""
+    """Save a full-page screenshot, close the page, fail on foreign requests or JS errors.
+
+    JPEG (quality 85): Chromium encodes a full page of plots about twice as fast as PNG (~0.1 s a test)."""
     ARTEFACTS.mkdir(exist_ok=True)
     try:
-        pg.screenshot(path=str(ARTEFACTS / f"e2e-{shot_name}.png"), full_page=True)
+        pg.screenshot(path=str(ARTEFACTS / f"e2e-{shot_name}.jpg"), full_page=True, type="jpeg", quality=85)
     finally:
         pg.context.close()
     assert not pg.watch.foreign, f"requests left 127.0.0.1: {pg.watch.foreign}"
