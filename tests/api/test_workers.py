@@ -185,3 +185,39 @@ def test_a_worker_killed_mid_request_gives_a_500_that_says_so(serve, sample_libr
     again = httpx.post(f"{s.url}/api/flights/{fid}/rescue", json={"preset": "paper", "draws": 1}, timeout=30)
     assert again.status_code == 200
     assert httpx.get(s.url + "/api/health").status_code == 200
+
+
+# [s] an interpreter whose app never shut down must still exit: the pool's exit hook stops the workers
+# (an idle one gets 2 s to leave, WorkerPool.retire); far below the forever it hung before
+EXIT_BOUND_S = 30.0
+
+SCRIPT_WITHOUT_SHUTDOWN = """
+import sys, tempfile
+from pathlib import Path
+from fastapi.testclient import TestClient
+from homewind.api.app import create_app
+from homewind.api.settings import Settings
+
+if __name__ == "__main__":
+    client = TestClient(create_app(Settings(data_dir=Path(tempfile.mkdtemp()), load_samples=True)))
+    client.__enter__()   # the lifespan starts (workers) and is never left
+    fid = client.get("/api/flights").json()["flights"][0]["id"]
+    r = client.post(f"/api/flights/{fid}/rescue", json={"preset": "paper", "draws": 1})
+    print(r.status_code, flush=True)
+"""
+
+
+def test_an_app_left_running_does_not_keep_the_interpreter_alive(tmp_path):
+    """The suite's collection once hung forever: an in-process app entered its lifespan at import and
+    never left it, and multiprocessing's exit joined its worker processes, which waited on their pipes."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "leave_running.py"
+    script.write_text(SCRIPT_WITHOUT_SHUTDOWN)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2] / "backend")}
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
+                          timeout=EXIT_BOUND_S + 60)
+    assert done.returncode == 0 and done.stdout.strip() == "200", done.stderr[-2000:]
+    assert time.monotonic() - t0 < EXIT_BOUND_S

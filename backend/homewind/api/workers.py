@@ -29,6 +29,7 @@ A killed or retired worker is replaced on demand (the next call starts one). Wor
 from __future__ import annotations
 
 import asyncio
+import atexit
 import logging
 import multiprocessing as mp
 import os
@@ -36,6 +37,7 @@ import signal
 import threading
 import time
 import traceback
+import weakref
 from collections import OrderedDict
 from collections.abc import Awaitable, Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -212,6 +214,10 @@ class WorkerPool:
         self._closed = False
         self.replaced = 0  # workers killed or retired so far (health and tests read it)
         self._heavy: tuple[asyncio.AbstractEventLoop, asyncio.Semaphore] | None = None
+        # an app whose lifespan never shut down (a script, a test collecting an in-process app) would
+        # otherwise hang at exit: multiprocessing joins its non-daemon workers, which wait on their pipes.
+        # Registered after multiprocessing's own exit hook, so it runs first (atexit is LIFO).
+        atexit.register(_shutdown_at_exit, weakref.ref(self))
 
     # -- the pool ---------------------------------------------------------------------
     def _start_worker(self) -> _Worker:
@@ -428,6 +434,12 @@ class WorkerPool:
         for waiter in waiters:
             waiter.get_loop().call_soon_threadsafe(_fail, waiter)
         self._io.shutdown(wait=False, cancel_futures=True)
+
+
+def _shutdown_at_exit(ref: weakref.ref) -> None:
+    pool = ref()
+    if pool is not None and not pool._closed:
+        pool.shutdown()
 
 
 def _retrieved(future: asyncio.Future) -> None:
