@@ -193,7 +193,7 @@ def test_evaluation_skips_an_unusable_flight_and_says_why(browser, tmp_path, rea
         assert pg.locator("#pooled-table tbody tr").count() == 2
         skipped = pg.locator("[data-testid=eval-skipped]")
         assert skipped.count() == 1
-        assert "loss time" in skipped.inner_text()
+        assert "never more than 0.0 m from its takeoff point" in skipped.inner_text()
         check_page(pg, "test_evaluation_skips_an_unusable_flight_and_says_why")
 
 
