@@ -375,3 +375,16 @@ def test_a_five_line_anemometer_log_is_a_422_not_a_crash(lib_client):
     body = err(r, 422, "invalid_request")
     assert body["field"] == "anemometer" and "5 valid anemometer sample(s)" in body["message"]
     assert lib_client.get("/api/health").status_code == 200
+
+
+@pytest.mark.parametrize(("method", "path", "allow"), [
+    ("PUT", "/api/flights", "GET, POST"),
+    ("PATCH", "/api/flights/{id}", "DELETE, GET"),
+    ("DELETE", "/api/health", "GET"),
+    ("HEAD", "/api/health", "GET"),
+])
+def test_a_405_lists_every_method_of_the_path(lib_client, method, path, allow):
+    """The REST trial: PUT /api/flights said Allow: POST although GET exists too (the first route tried)."""
+    fid = sample_ids(lib_client)["calm"]
+    r = lib_client.request(method, path.replace("{id}", fid))
+    assert r.status_code == 405 and r.headers["allow"] == allow

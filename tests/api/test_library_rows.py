@@ -67,7 +67,7 @@ def test_another_reading_of_the_same_files_is_a_new_flight(lib_client):
     assert stripped.status_code == 201, stripped.text
     row = stripped.json()["flight"]
     assert row["home"] is None and row["timezone"] is None and row["local_start"] is None and row["start_utc"] is None
-    assert "duplicate" not in stripped.json()   # only a 200 says so
+    assert stripped.json()["duplicate"] is False   # only a 200 says true
     for fid in (first.json()["flight"]["id"], row["id"]):
         assert lib_client.delete(f"/api/flights/{fid}").status_code == 204
 

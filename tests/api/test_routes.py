@@ -342,3 +342,55 @@ def test_evaluate_with_a_loss_sweep(lib_client):
     assert r.status_code == 200, r.text
     pooled = r.json()["pooled"]
     assert all(p["instants"] == 10 and "e_over_d_p90" in p for p in pooled)
+
+
+def test_an_evaluation_over_the_work_ceiling_is_a_422_for_the_request_not_a_subset(sample_library, make_client):
+    """The REST trial: 42 flights × 500 moments × 200 draws came back 200 over the first 8 flights. The whole
+    batch is estimated before any flight flies (core.evaluate.flight_work): a ceiling between one flight's
+    work and four flights' work lets one through and refuses the four, naming what to ask less of."""
+    from homewind.core.evaluate import flight_work
+    from homewind.service.flights import load_flight
+    from homewind.service.rescue import evaluate_request
+
+    req = {"loss_sweep": 12, "draws": 10, "methods": ["replay", "triangle", "flow"]}
+    s = evaluate_request(req)
+    works = [flight_work(load_flight(sample_file(n), "f.csv", anemometer=sample_file(n, "anemometer"),
+                                     anemometer_name="a.txt"), s) for n in ("calm", "steady", "gusty", "survey")]
+    client = make_client(sample_library, max_work=int(1.05 * max(works)))
+    assert client.get("/api/health").json()["limits"]["max_work"] == int(1.05 * max(works))
+    ids = list(sample_ids(client).values())
+    alone = client.post("/api/evaluate", json={**req, "flight_ids": ids[:1]})
+    assert alone.status_code == 200, alone.text
+    every = client.post("/api/evaluate", json={**req, "flight_ids": ids})
+    assert every.status_code == 422, every.text[:300]
+    error = every.json()["error"]
+    assert error["field"] == "draws" and "HOMEWIND_MAX_WORK" in error["message"]
+    assert "loss moments (loss_sweep)" in error["message"]
+
+
+def test_the_same_file_uploaded_at_once_is_one_flight(lib_client):
+    """The REST trial: ten parallel uploads of one new file made ten flights. Now one 201, nine 200s naming it."""
+    import threading
+
+    data = sample_file("steady").replace(b"\n", b"\r\n") + b"\r\n" * 7   # bytes no other test uploads
+    before = len(lib_client.get("/api/flights").json()["flights"])
+    answers, gate = [], threading.Barrier(10)
+
+    def upload():
+        gate.wait()
+        answers.append(lib_client.post("/api/flights", files={"log": ("same.csv", data)}))
+
+    threads = [threading.Thread(target=upload) for _ in range(10)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    codes = sorted(r.status_code for r in answers)
+    assert codes == [200] * 9 + [201], codes
+    ids = {r.json()["flight"]["id"] for r in answers}
+    assert len(ids) == 1 and {r.headers["location"] for r in answers} == {f"/api/flights/{ids.pop()}"}
+    assert sorted(r.json()["duplicate"] for r in answers) == [False] + [True] * 9
+    assert len(lib_client.get("/api/flights").json()["flights"]) == before + 1
+    assert len(lib_client.app.state.homewind.uploads) == 0   # no lock kept once nobody holds or waits
+    op = lib_client.get("/openapi.json").json()["paths"]["/api/flights"]["post"]["responses"]
+    assert "Location" in op["201"]["headers"] and "Location" in op["200"]["headers"]

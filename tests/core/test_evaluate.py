@@ -77,3 +77,48 @@ def test_no_flight_can_be_evaluated_is_an_error_naming_each():
                          loss_time_s=10_000.0)
     assert "first:" in str(info.value) and "second:" in str(info.value)
     assert info.value.field == "loss_time_s"
+
+
+# the estimate takes a straight-line method's horizon at the farthest point, the longest return: an upper
+# estimate, within this factor on these flights (every moment of a sweep is far from home); measured 1.05 on the
+# 40 CMU flights × 60 moments
+WORK_ESTIMATE_TOL = 1.25
+
+
+def _fleet():
+    return [(f"f{i}", make_flight(waypoints=((300.0 + 50 * i, 0.0), (300.0, 200.0)), seed=i, wind=(2.0, -1.0)))
+            for i in range(3)]
+
+
+@pytest.mark.parametrize("loss_sweep", [None, 6])
+def test_the_work_estimate_is_what_the_evaluation_charges(loss_sweep):
+    """flight_work (the estimate made before anything flies) against the element-steps the simulator
+    charges as it flies: within WORK_ESTIMATE_TOL, so the ceiling refuses what it would have refused later."""
+    from homewind.core import budget
+    from homewind.core.evaluate import PREP_ELEMENT_STEPS, Settings, flight_work
+
+    methods = ("replay", "wpm", "triangle", "flow", "bearing")
+    s = Settings(methods, MethodParams(), "physical", None, 8, 0, None, loss_sweep)
+    estimate = sum(flight_work(f, s) for _, f in _fleet())
+    with budget.limits(None, 10**15):
+        evaluate_flights(_fleet(), methods, MethodParams(), preset="physical", overrides=None, draws=8, seed=0,
+                         loss_sweep=loss_sweep)
+        charged = budget._local.budget["used"]
+    simulated = estimate - 3 * (loss_sweep or 1) * PREP_ELEMENT_STEPS
+    assert charged <= simulated <= WORK_ESTIMATE_TOL * charged
+
+
+def test_a_batch_over_the_ceiling_is_refused_whole_before_any_flight_flies():
+    """Not 200 for the flights that fit before the ceiling and errors for the rest (the REST trial's bug): a
+    WorkLimit for the request, before the first flight is flown."""
+    from homewind.core import budget
+    from homewind.core.evaluate import EVALUATE_TOO_BIG, Settings, evaluate_settings, flight_work
+
+    s = Settings(("replay", "triangle"), MethodParams(), "physical", None, 4, 0, None, 5)
+    flights = _fleet()
+    one = flight_work(flights[0][1], s)
+    flown = []
+    with budget.limits(None, 2 * one), pytest.raises(budget.WorkLimit) as exc:   # room for about two of three
+        evaluate_settings(flights, s, flown=lambda: flown.append(1))
+    assert flown == [] and exc.value.field == "draws"
+    assert "HOMEWIND_MAX_WORK" in str(exc.value) and EVALUATE_TOO_BIG in str(exc.value)

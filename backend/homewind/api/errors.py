@@ -26,6 +26,7 @@ anything else                  500     internal_error, no stack trace in the bod
 from __future__ import annotations
 
 import logging
+import re
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -130,7 +131,29 @@ async def _http_handler(request: Request, exc: StarletteHTTPException) -> JSONRe
     message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
     if exc.status_code == 404 and message == "Not Found":
         message = f"no route {request.method} {echo(request.url.path, PATH_ECHO_CHARS, quote=False)}"
-    return JSONResponse(error_body(code, message), status_code=exc.status_code, headers=exc.headers)
+    headers = exc.headers
+    if exc.status_code == 405:
+        allowed = _allowed_methods(request)
+        if allowed:  # every route of this path, not only the first one the router tried (GET and POST /api/flights)
+            headers = {**(headers or {}), "Allow": allowed}
+    return JSONResponse(error_body(code, message), status_code=exc.status_code, headers=headers)
+
+
+HTTP_METHODS = {"GET", "POST", "PUT", "PATCH", "DELETE"}
+
+
+def _allowed_methods(request: Request) -> str:
+    """The methods the API documents for the request's path (its OpenAPI paths), for the ``Allow`` of a 405."""
+    try:
+        paths = request.app.openapi().get("paths", {})
+    except Exception:  # never let the header break the error answer
+        return ""
+    for template, item in paths.items():
+        pattern = "".join("[^/]+" if part.startswith("{") else re.escape(part)
+                          for part in re.split(r"(\{[^/{}]+\})", template))
+        if re.fullmatch(pattern, request.url.path):
+            return ", ".join(sorted(m.upper() for m in item if m.upper() in HTTP_METHODS))
+    return ""
 
 
 def _loc_field(loc) -> str:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Annotated
 
 from fastapi import Depends, Request
 
 from homewind.api.cache import ResultCache
+from homewind.api.keylock import KeyLocks
 from homewind.api.runner import AnalysisRunner
 from homewind.api.settings import Settings
 from homewind.api.storage import Library
@@ -22,6 +23,7 @@ class AppState:
     runner: AnalysisRunner
     results: ResultCache
     series_cache: ResultCache
+    uploads: KeyLocks = field(default_factory=KeyLocks)  # per "same files read the same way" (upload route)
 
 
 def get_state(request: Request) -> AppState:

@@ -399,6 +399,12 @@ class Library:
             "home": meta.get("home"),
         }
 
+    @staticmethod
+    def upload_key(inputs: dict[str, bytes], load_params: dict, location_stripped: bool) -> str:
+        """What two uploads share when they are the same flight (:meth:`find_duplicate`'s rule), as one string."""
+        shas = {role: hashlib.sha256(data).hexdigest() for role, data in sorted(inputs.items())}
+        return json.dumps([shas, reading_key(load_params, "anemometer" in shas, location_stripped)])
+
     def find_duplicate(self, inputs: dict[str, bytes], load_params: dict, location_stripped: bool) -> dict | None:
         """The row of a flight stored from the same inputs (same sha256) read the same way, or None.
 

@@ -66,13 +66,28 @@ def check() -> None:
         raise AnalysisCancelled(f"the analysis ran past its limit of {b['seconds']:g} s and was stopped")
 
 
+class WorkLimit(RequestError):
+    """The request's simulated work passes the ceiling (422, field ``draws``): the whole request is refused,
+    never one flight of a batch (a batch must not answer for a subset that depends on its order)."""
+
+
 def charge(element_steps: int) -> None:
-    """Count ``element_steps`` of simulated work; ``RequestError(field="draws")`` (422) past the ceiling."""
+    """Count ``element_steps`` of simulated work; :class:`WorkLimit` (422) past the ceiling."""
     b = getattr(_local, "budget", None)
     if b is None or b["max"] is None:
         return
     b["used"] += int(element_steps)
     if b["used"] > b["max"]:
-        raise RequestError(f"this request would simulate {b['used']:.3g} element-steps (draws × methods × cells × "
-                           f"instants × return steps), more than the limit of {b['max']:.3g} (HOMEWIND_MAX_WORK): "
-                           "ask for fewer draws, methods, cells or instants, or a longer dt_s", field="draws")
+        raise WorkLimit(f"this request would simulate {b['used']:.3g} element-steps (draws × methods × cells × "
+                        f"instants × return steps), more than the limit of {b['max']:.3g} (HOMEWIND_MAX_WORK): "
+                        "ask for fewer draws, methods, cells or instants, or a longer dt_s", field="draws")
+
+
+def check_estimate(element_steps: int, what: str) -> None:
+    """:class:`WorkLimit` when an estimate of a whole request passes the ceiling, before any of it runs (nothing is
+    charged: the parts charge what they really simulate as they go). ``what`` says what to ask less of."""
+    b = getattr(_local, "budget", None)
+    if b is None or b["max"] is None or element_steps <= b["max"]:
+        return
+    raise WorkLimit(f"this request would cost about {element_steps:.3g} element-steps of simulation and preparation, "
+                    f"more than the limit of {b['max']:.3g} (HOMEWIND_MAX_WORK): {what}", field="draws")

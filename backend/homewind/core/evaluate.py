@@ -35,11 +35,17 @@ import numpy as np
 
 from homewind.core import budget, losssweep
 from homewind.core.lasso import LassoModel, fit_from_stats, flight_stats
+from homewind.core.methods import STRAIGHT_LINE
 from homewind.core.metrics import P90, error_summary, finite_percentile, success_rates
 from homewind.core.plan import MethodParams, MethodRun, prepare, run_methods
 from homewind.core.scenario import resolve_scenario
 from homewind.errors import HomewindError, RequestError
 from homewind.flight import Flight
+
+# [element-steps] what preparing one loss moment costs (its forward record, calibrations, wind estimate and
+# context), in element-steps of the kernel at ~20 ns each (budget.DEFAULT_MAX_ELEMENT_STEPS): ~1.3 ms per moment
+# measured on the CMU Matrice 100 flights (124 flights × 500 moments × 2 draws took 79 s, nearly all of it this)
+PREP_ELEMENT_STEPS = 65_000
 
 
 @dataclass(frozen=True)
@@ -80,6 +86,30 @@ def screen_flight(flight: Flight, s: Settings) -> tuple[HomewindError | None, np
     except HomewindError as exc:
         return exc, None
     return None, flight_stats(flight) if flight.has_airflow else None
+
+
+def flight_work(flight: Flight, s: Settings) -> int:
+    """An estimate [element-steps] of evaluating ``flight`` under ``s``, made before anything is flown: every
+    draw of every method at every moment for its horizon (a straight-line method's at the farthest point, the
+    longest return, a retrace method's the forward phase of each moment) plus :data:`PREP_ELEMENT_STEPS` per
+    moment. One preparation, at the farthest point (cached for the evaluation that follows)."""
+    straight = sum(1 for m in s.methods if m in STRAIGHT_LINE)
+    retrace = len(s.methods) - straight
+    try:
+        prep = prepare(flight, s.preset, s.overrides, loss_time_s=s.loss_time_s, wind_window_s=s.params.wind_window_s)
+    except HomewindError:  # the flight is screened out (or each of its moments says why): no simulation
+        return PREP_ELEMENT_STEPS
+    if s.loss_sweep is None:
+        return s.draws * (straight * prep.ctx.steps_straight + retrace * prep.rec.steps) + PREP_ELEMENT_STEPS
+    times = losssweep.loss_instants(flight, s.loss_sweep)
+    dt = prep.rec.dt
+    takeoff = float(prep.rec.t[0])
+    forward_steps = float(np.sum(np.maximum((times - takeoff) / dt, 1.0)))
+    return int(s.draws * (straight * times.size * prep.ctx.steps_straight + retrace * forward_steps)
+               + times.size * PREP_ELEMENT_STEPS)
+
+
+EVALUATE_TOO_BIG = "ask for fewer flights, loss moments (loss_sweep), draws or methods, or a longer dt_s"
 
 
 def library_models(stats: Sequence[np.ndarray | None], s: Settings) -> list[LassoModel | None]:
@@ -199,6 +229,9 @@ def evaluate_settings(flights: Sequence[tuple[str, Flight]], s: Settings,
     scenario = batch_scenario(s)
     # first what can fail per flight, so a flight that cannot be rescued is also kept out of the libraries
     screened = [screen_flight(f, s) for _, f in flights]
+    # the whole batch against the work ceiling before any flight is flown (a 422, not a subset of the flights)
+    budget.check_estimate(sum(flight_work(f, s) for (_, f), (problem, _) in zip(flights, screened, strict=True)
+                              if problem is None), EVALUATE_TOO_BIG)
     models = library_models([st for _, st in screened], s)
     per_flight, failures, contributions = [], [], []
     for i, ((name, flight), (problem, _)) in enumerate(zip(flights, screened, strict=True)):
@@ -210,6 +243,8 @@ def evaluate_settings(flights: Sequence[tuple[str, Flight]], s: Settings,
                 if flown is not None:
                     flown()
                 continue
+            except budget.WorkLimit:  # past the ceiling as it flies: the request, not this flight, is too big
+                raise
             except HomewindError as exc:
                 problem = exc
         failures.append((name, problem))

@@ -18,11 +18,14 @@ import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from homewind.core import budget
 from homewind.core.evaluate import (
+    EVALUATE_TOO_BIG,
     Settings,
     batch_scenario,
     error_entry,
     evaluate_flight,
+    flight_work,
     library_models,
     no_flight_error,
     pool,
@@ -90,12 +93,17 @@ def _load(spec: FlightSpec | StoredFlightSpec) -> Flight:
 
 
 def _screen_task(spec: FlightSpec, s: Settings):
+    """(the problem that keeps the flight out or None, its LASSO statistics, its work estimate)."""
+    work = 0
     try:
-        problem, stats = screen_flight(_load(spec), s)
+        flight = _load(spec)
+        problem, stats = screen_flight(flight, s)
+        if problem is None:
+            work = flight_work(flight, s)
     except HomewindError as exc:  # a file that cannot be read is a flight that cannot be flown
         problem, stats = exc, None
     return (None if problem is None else (type(problem).__name__, problem.code, str(problem),
-                                          getattr(problem, "field", None))), stats
+                                          getattr(problem, "field", None))), stats, work
 
 
 def _evaluate_task(spec: FlightSpec, s: Settings, model):
@@ -158,9 +166,11 @@ def evaluate_paths(specs: Sequence[FlightSpec | StoredFlightSpec], request: dict
     client = client_for(scheduler, connect_timeout_s) if own else client
     try:
         screened = client.gather(client.map(_screen_task, list(specs), s=s, pure=False))
-        models = library_models([st for _, st in screened], s)
+        # the whole batch against the caller's work ceiling (the API's worker), before any flight is flown
+        budget.check_estimate(sum(work for _, _, work in screened), EVALUATE_TOO_BIG)
+        models = library_models([st for _, st, _ in screened], s)
         futures, failures, done = {}, [], 0
-        for i, (spec, (problem, _)) in enumerate(zip(specs, screened, strict=True)):
+        for i, (spec, (problem, _, _)) in enumerate(zip(specs, screened, strict=True)):
             if problem is not None:
                 failures.append((i, _Remote(problem[1], problem[2], problem[3])))
                 continue

@@ -13,6 +13,9 @@ class Limits(Out):
     max_upload_bytes: int = Field(description="[bytes] one request body")
     max_rows: int = Field(description="[lines] one uploaded file")
     analysis_timeout_s: float = Field(description="[s]")
+    max_work: int = Field(description="[element-steps] the simulated work one request may cost "
+                                      "(HOMEWIND_MAX_WORK): draws × methods × cells × moments × return steps, "
+                                      "plus the preparation of each loss moment of an evaluation; more is a 422")
 
 
 class Health(Out):

@@ -29,6 +29,8 @@ WRITE = [Depends(bearer)]
 
 SERIES_DECIMALS = 3  # series values are rounded to 1e-3 (m, s, m/s, deg)
 
+LOCATION_HEADER = {"description": "/api/flights/{id} of the flight", "schema": {"type": "string"}}
+
 # The multipart body FastAPI cannot infer (we parse the form ourselves, within the limits).
 UPLOAD_BODY = {
     "requestBody": {
@@ -87,8 +89,11 @@ def ingest(lib: Library, form: UploadForm) -> tuple[Flight, dict, dict]:
     status_code=201,
     operation_id="upload_flight",
     response_model=FlightWithSummary,
-    responses={200: {"model": FlightWithSummary,
-                     "description": "already in the library: the stored flight, `duplicate: true`, nothing added"},
+    responses={201: {"description": "stored: the new flight and its summary, `duplicate: false`",
+                     "headers": {"Location": LOCATION_HEADER}},
+               200: {"model": FlightWithSummary,
+                     "description": "already in the library: the stored flight, `duplicate: true`, nothing added",
+                     "headers": {"Location": LOCATION_HEADER}},
                **ERROR_RESPONSES},
     openapi_extra=UPLOAD_BODY,
     dependencies=WRITE,
@@ -107,27 +112,31 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
     start time and the original files are not stored (their sha256 are).
     """
     form = await read_upload(request, max_rows=state.settings.max_rows)
-    existing = await run_in_threadpool(state.library.find_duplicate, form.inputs(), form.load_params(),
-                                       form.strip_location)
-    if existing is not None:
-        # already in the library (same sha256, read the same way): the stored flight, not a copy
-        summary = await run_in_threadpool(state.library.get_summary, existing["id"])
-        return NumericJSONResponse({"flight": existing, "summary": summary, "duplicate": True}, status_code=200,
-                                   headers={"Location": f"/api/flights/{existing['id']}"})
-    flight, summary, place = await state.runner.run(ingest, form, what="parsing the upload",
-                                                    gone=disconnected(request), hint="send a smaller file")
-    row = await run_in_threadpool(
-        state.library.add_flight,
-        flight,
-        name=form.name or form.log_name,
-        inputs=form.inputs(),
-        summary=summary,
-        load_params=form.load_params(),
-        keep_originals=not form.strip_location,
-        location_stripped=form.strip_location,
-        place=place,
-    )
-    return NumericJSONResponse({"flight": row, "summary": summary}, status_code=201,
+    key = await run_in_threadpool(Library.upload_key, form.inputs(), form.load_params(), form.strip_location)
+    # from the duplicate check to the insert, one upload of these files read this way at a time: the same
+    # file sent twice at once is one flight (the second waits, then finds the first), never two
+    async with state.uploads.hold(key):
+        existing = await run_in_threadpool(state.library.find_duplicate, form.inputs(), form.load_params(),
+                                           form.strip_location)
+        if existing is not None:
+            # already in the library (same sha256, read the same way): the stored flight, not a copy
+            summary = await run_in_threadpool(state.library.get_summary, existing["id"])
+            return NumericJSONResponse({"flight": existing, "summary": summary, "duplicate": True}, status_code=200,
+                                       headers={"Location": f"/api/flights/{existing['id']}"})
+        flight, summary, place = await state.runner.run(ingest, form, what="parsing the upload",
+                                                        gone=disconnected(request), hint="send a smaller file")
+        row = await run_in_threadpool(
+            state.library.add_flight,
+            flight,
+            name=form.name or form.log_name,
+            inputs=form.inputs(),
+            summary=summary,
+            load_params=form.load_params(),
+            keep_originals=not form.strip_location,
+            location_stripped=form.strip_location,
+            place=place,
+        )
+    return NumericJSONResponse({"flight": row, "summary": summary, "duplicate": False}, status_code=201,
                                headers={"Location": f"/api/flights/{row['id']}"})
 
 
@@ -143,7 +152,8 @@ async def get_flight(flight_id: str, state: State) -> NumericJSONResponse:
     """One flight: ``{"flight": row, "summary": analyze_summary}`` (as returned by the upload)."""
 
     def fetch():
-        return {"flight": state.library.get_row(flight_id), "summary": state.library.get_summary(flight_id)}
+        return {"flight": state.library.get_row(flight_id), "summary": state.library.get_summary(flight_id),
+                "duplicate": False}  # the model's field, as the upload's answers carry it
 
     return NumericJSONResponse(await run_in_threadpool(fetch))
 

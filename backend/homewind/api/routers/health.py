@@ -28,5 +28,6 @@ async def health(state: State) -> dict:
             "max_upload_bytes": s.max_upload_bytes,
             "max_rows": s.max_rows,
             "analysis_timeout_s": s.analysis_timeout_s,
+            "max_work": s.max_work,
         },
     }
