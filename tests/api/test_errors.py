@@ -176,6 +176,7 @@ def test_bad_sample_inputs_name_file_line_column(lib_client, bad):
     [
         ({"orientuv": "sideways"}, "orientuv"),
         ({"airflow": "sonic"}, "airflow"),
+        ({"name": "n" * 201}, "name"),
         ({"clock_offset_s": "soon"}, "clock_offset_s"),
         ({"clock_offset_s": "nan"}, "clock_offset_s"),
         ({"strip_location": "maybe"}, "strip_location"),
@@ -388,3 +389,11 @@ def test_a_405_lists_every_method_of_the_path(lib_client, method, path, allow):
     fid = sample_ids(lib_client)["calm"]
     r = lib_client.request(method, path.replace("{id}", fid))
     assert r.status_code == 405 and r.headers["allow"] == allow
+
+
+@pytest.mark.parametrize("bad", [{"draws": "5"}, {"draws": True}, {"seed": "1"}, {"alpha": "0.9"}, {"methods": "flow"}])
+def test_a_value_of_another_json_type_is_refused_as_the_schema_says(lib_client, bad):
+    """The REST trial: "5" and true were taken as draws (pydantic's lax mode) where the schema says integer."""
+    fid = sample_ids(lib_client)["calm"]
+    e = err(lib_client.post(f"/api/flights/{fid}/rescue", json={**bad, "preset": "paper"}), 422, "invalid_request")
+    assert e["field"] == next(iter(bad))

@@ -394,3 +394,39 @@ def test_the_same_file_uploaded_at_once_is_one_flight(lib_client):
     assert len(lib_client.app.state.homewind.uploads) == 0   # no lock kept once nobody holds or waits
     op = lib_client.get("/openapi.json").json()["paths"]["/api/flights"]["post"]["responses"]
     assert "Location" in op["201"]["headers"] and "Location" in op["200"]["headers"]
+
+
+def test_a_flight_deleted_while_its_evaluation_runs_is_still_in_that_evaluation(lib_client):
+    """The REST trial: a DELETE during a batch turned the whole answer into a 404 after the work. The batch
+    is of the flights as they were when it started, bundle included."""
+    import threading
+    import time
+
+    ids = []
+    for name in ("steady", "gusty", "survey"):
+        variant = sample_file(name).replace(b"\n", b"\r\n") + b"\r\n" * 11   # bytes no other test uploads
+        r = lib_client.post("/api/flights", files={"log": (f"{name}-del.csv", variant)})
+        assert r.status_code in (200, 201), r.text
+        ids.append(r.json()["flight"]["id"])
+    answer = {}
+
+    def evaluate():
+        # about 2 s of work here (60 moments × 200 draws of three long flights): the DELETE lands mid-way
+        answer["r"] = lib_client.post("/api/evaluate", json={"flight_ids": ids, "loss_sweep": 60, "draws": 200,
+                                                             "methods": ["replay", "triangle", "flow"]})
+        answer["answered"] = time.monotonic()
+
+    runner = threading.Thread(target=evaluate)
+    runner.start()
+    time.sleep(0.5)   # the worker has read the rows and loaded the flights, and is flying them
+    assert lib_client.delete(f"/api/flights/{ids[0]}").status_code == 204
+    deleted = time.monotonic()
+    runner.join()
+    assert deleted < answer["answered"], "the evaluation ended before the DELETE: it tested nothing"
+    r = answer["r"]
+    assert r.status_code == 200, r.text[:300]
+    body = r.json()
+    assert [f["flight_id"] for f in body["flights"]] == ids and all("error" not in f for f in body["flights"])
+    assert [i["flight_id"] for i in body["bundle"]["inputs"]] == ids
+    for fid in ids[1:]:
+        assert lib_client.delete(f"/api/flights/{fid}").status_code == 204

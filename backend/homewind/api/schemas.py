@@ -66,7 +66,9 @@ class RescueRequest(BaseModel):
     A key left out takes its value from the defaults table (``GET /api/presets`` → ``defaults``).
     """
 
-    model_config = ConfigDict(extra="forbid")
+    # strict: a JSON number for a number, a JSON true/false for nothing here (lax mode took "5" and true as
+    # draws); integers are still taken for floats (JSON has one number type)
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     preset: Preset | None = Field(None, description=f"default {D['preset']}")
     methods: list[Method] | None = Field(None, description="default: all seven")
@@ -107,6 +109,9 @@ class EvaluateRequest(RescueRequest):
 
     flight_ids: list[str] = Field(..., min_length=1, max_length=200)
     loss_sweep: int | None = Field(None, ge=1, le=500, description="loss instants per flight; null = one")
+    lasso_train: Literal["self", "library"] | None = Field(
+        None, description="LASSO training set, default library here: the other flights of this request "
+                          "(leave-one-flight-out)")
 
     def as_request(self) -> dict:
         d = super().as_request()

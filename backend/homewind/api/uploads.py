@@ -34,6 +34,7 @@ TEXT_FIELDS = (
     "request",
 )
 ORIENTUV = ("std", "ati", "otsm")
+MAX_NAME_CHARS = 200  # a flight's display name (the upload form's maxLength)
 _TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off", "")
 
 
@@ -171,7 +172,9 @@ async def read_upload(request: Request, *, max_rows: int) -> UploadForm:
             req = _json_or_text(str(form["request"]), "request")
             if not isinstance(req, dict):
                 raise RequestError("expected a JSON object (the rescue request)", field="request")
-        name = str(form.get("name") or "").strip()[:200] or None
+        name = str(form.get("name") or "").strip() or None
+        if name is not None and len(name) > MAX_NAME_CHARS:  # the schema's maxLength: said, not cut
+            raise RequestError(f"{len(name)} characters; at most {MAX_NAME_CHARS}", field="name")
         if files.get("anemometer") is None and (
             "anemometer_order" in options or "anemometer_rate_hz" in options or "anemometer_start_utc" in options
         ):

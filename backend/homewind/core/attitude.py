@@ -290,7 +290,8 @@ def with_attitude_airflow(flight: Flight) -> tuple[Flight, str | None]:
     if flight.has_airflow:
         return flight, None
     if not flight.has_attitude:
-        return flight, "pitch/roll columns absent"
+        return flight, ("the log has no usable attitude (pitch/roll absent, empty or all zero: its warnings say "
+                        "which)")
     known = airframe.lookup(flight.aircraft)  # "M100", "DJI Matrice 100"...: the airframe table's matching
     prior = AIRFRAME_PRIORS.get(known.model) if known is not None else None
     signals = _signals(flight)

@@ -23,7 +23,15 @@ from homewind.core.facts import flight_facts
 from homewind.core.lasso import fit_lasso
 from homewind.core.metrics import P90, finite_median
 from homewind.core.noise import Noise
-from homewind.core.plan import MethodParams, MethodRun, Prepared, finish_runs, method_jobs, prepare_uncached
+from homewind.core.plan import (
+    NO_TRAINING_NOTE,
+    MethodParams,
+    MethodRun,
+    Prepared,
+    finish_runs,
+    method_jobs,
+    prepare_uncached,
+)
 from homewind.core.scenario import resolve_scenario
 from homewind.core.simulator import MAX_ELEMENTS, simulate_jobs, work
 from homewind.errors import HomewindError, RequestError
@@ -101,7 +109,7 @@ def sweep_instants(flight: Flight, methods: Sequence[str], params: MethodParams,
         if lasso_model is None and params.lasso_train == "library":
             for run in inst.runs:  # no other flight to train on: the same note at every instant
                 if run.method == "lasso":
-                    run.policy.note = "no other flight with airflow in the library to train on"
+                    run.policy.note = NO_TRAINING_NOTE
         out.append(inst)
     if not any(i.prep is not None for i in out):
         raise RequestError("no loss instant could be prepared: " + "; ".join(str(i.error) for i in out[:3]),

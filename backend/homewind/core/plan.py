@@ -48,6 +48,11 @@ RECORDED_MIN_AFTER_S = 20.0  # [s] DESIGN §6.1: ``recorded`` needs at least thi
 MAX_DISTANCE_M = 200_000.0  # [m] farther from home than this at the loss is no multirotor flight: refused
 FLOW_SENSOR_RANGE_M = 30.0  # [m] DESIGN §6.1: DJI downward vision measures ground velocity below about 30 m
 
+# lasso_train="library" with nothing to learn from: the training flights are the library's others for a rescue,
+# the request's others for an evaluation (leave-one-flight-out), so the note names both
+NO_TRAINING_NOTE = ("no other flight with airflow to train on (train=library: the library's other flights for a "
+                    "rescue, the evaluation's other flights for an evaluation)")
+
 
 @dataclass(frozen=True)
 class MethodParams:
@@ -276,7 +281,7 @@ def build_policy(method: str, prep: Prepared, params: MethodParams,
             model = fit_lasso(train, params.lasso_lambda)
         policy = LassoPolicy(model, params.lasso_lambda, params.lasso_train)
         if params.lasso_train == "library" and lasso_model is None and not train:
-            policy.note = "no other flight with airflow in the library to train on"
+            policy.note = NO_TRAINING_NOTE
         return policy
     raise RequestError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}", field="methods")
 

@@ -242,7 +242,14 @@ class EvaluateFlight(Out):
 
 
 class PooledRow(Out):
-    """One method pooled over the flights (and moments of a loss sweep)."""
+    """One method pooled over the flights (and moments of a loss sweep).
+
+    What the figures are over depends on the request. One loss moment: every draw of every flight
+    (``landing_error_m`` of the draws, ``success_rate`` the share of draws within 5 / 10 / 20 m). A loss
+    sweep (``loss_sweep`` = N): every moment of every flight, each moment counted once by its median
+    over the draws (``landing_error_m`` of those medians, ``success_rate`` and ``share_within_20m`` the
+    share of moments whose median is within the radius, ``instants`` how many moments).
+    """
 
     method: Method
     landing_error_m: LandingError

@@ -160,7 +160,10 @@ def evaluate_task(lib: Library, ids: list[str], req: dict, scheduler: str | None
     workers read the stored arrays from this data dir (service.fleet); the same numbers.
     ``connect_timeout_s`` (``HOMEWIND_DASK_CONNECT_TIMEOUT_S``): how long that scheduler may take to answer
     (None: service.fleet.CONNECT_TIMEOUT_S)."""
-    names = [lib.get_row(i)["name"] for i in ids]
+    # the flights as they are now: what a DELETE during the work removes is still this evaluation's input
+    rows = [lib.get_row(i) for i in ids]
+    names = [r["name"] for r in rows]
+    records = [input_record(lib, i, r) for i, r in zip(ids, rows, strict=True)]
     if scheduler:
         from homewind.service.fleet import StoredFlightSpec, evaluate_paths
 
@@ -170,7 +173,7 @@ def evaluate_task(lib: Library, ids: list[str], req: dict, scheduler: str | None
         result = rescue_service.run_evaluate([(n, lib.load_flight(i)) for n, i in zip(names, ids, strict=True)], req)
     for entry, flight_id in zip(result.get("flights", []), ids, strict=False):
         entry.setdefault("flight_id", flight_id)
-    result["bundle"] = bundles.make_bundle("evaluate", req, result, [input_record(lib, i) for i in ids])
+    result["bundle"] = bundles.make_bundle("evaluate", req, result, records)
     return dumps(result)
 
 
