@@ -126,9 +126,6 @@ def measure(url: str, clients: int, requests: int, call) -> dict:
     }
 
 
-DASHBOARD = {"preset": "physical", "draws": 50}
-
-
 def checkout(rev: str) -> Path:
     """A detached worktree of ``rev`` in a temp dir (removed by :func:`drop_checkout`)."""
     where = Path(tempfile.mkdtemp(prefix="homewind-baseline-")) / "tree"

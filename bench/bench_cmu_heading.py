@@ -62,7 +62,7 @@ def load() -> list[dict]:
     for p in sorted(CMU.glob("flight_*.csv"), key=lambda p: int(re.findall(r"\d+", p.name)[-1])):
         fid = int(re.findall(r"\d+", p.name)[-1])
         f = read_flight_log(p, mapping="cmu-m100")
-        bare = f.replace(airflow_north=None, airflow_east=None, airflow_valid=None, airflow_meta=None)
+        bare = f.without_airflow()
         virtual, reason = with_attitude_airflow(bare)
         ok = f.airflow_valid & np.isfinite(f.airflow_north) & np.isfinite(f.airflow_east)
         v = f.v_north + 1j * f.v_east

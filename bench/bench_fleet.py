@@ -29,9 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from homewind.errors import HomewindError
+from homewind.core.attitude import with_attitude_airflow
 from homewind.ingest import read_flight_log
-from homewind.service.flights import load_flight_files
 from homewind.service.rescue import run_evaluate
 
 REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata"
@@ -73,11 +72,12 @@ def main() -> int:
     print(f"  time: read {t_read:.1f} s, evaluate {t_eval:.1f} s (in-process, the kernel on every core)")
     t = time.perf_counter()
     attitude = []
-    for p in paths:
-        try:
-            attitude.append((p.name, load_flight_files(p, mapping="cmu-m100", airflow="attitude")))
-        except HomewindError as exc:
-            print(f"  {p.name}: not read with airflow=attitude: {exc}")
+    for name, f in flights:  # what airflow=attitude reads: the same logs, the tilt law's wind for the FT205's
+        virtual, reason = with_attitude_airflow(f.without_airflow())
+        if reason is None:
+            attitude.append((name, virtual))
+        else:
+            print(f"  {name}: no wind from the attitude: {reason}")
     att = run_evaluate(attitude, req)
     fleet_table(att, f"CMU Matrice 100 read with airflow=attitude (the wind from the attitude), "
                                     f"{len(attitude)} flights", args)

@@ -222,6 +222,10 @@ class Flight:
         """A copy with some fields changed (``dataclasses.replace``)."""
         return dataclasses.replace(self, **changes)
 
+    def without_airflow(self) -> Flight:
+        """A copy with no airflow at all (arrays and their metadata)."""
+        return dataclasses.replace(self, airflow_north=None, airflow_east=None, airflow_valid=None, airflow_meta=None)
+
     def with_warning(self, message: str) -> Flight:
         """A copy with one more warning."""
         return dataclasses.replace(self, warnings=self.warnings + (message,))

@@ -346,16 +346,16 @@ def test_evaluate_with_a_loss_sweep(lib_client):
 
 def test_an_evaluation_over_the_work_ceiling_is_a_422_for_the_request_not_a_subset(sample_library, make_client):
     """The REST trial: 42 flights × 500 moments × 200 draws came back 200 over the first 8 flights. The whole
-    batch is estimated before any flight flies (core.evaluate.flight_work): a ceiling between one flight's
+    batch is estimated before any flight flies (core.evaluate.screen_flight): a ceiling between one flight's
     work and four flights' work lets one through and refuses the four, naming what to ask less of."""
-    from homewind.core.evaluate import flight_work
+    from homewind.core.evaluate import screen_flight
     from homewind.service.flights import load_flight
     from homewind.service.rescue import evaluate_request
 
     req = {"loss_sweep": 12, "draws": 10, "methods": ["replay", "triangle", "flow"]}
     s = evaluate_request(req)
-    works = [flight_work(load_flight(sample_file(n), "f.csv", anemometer=sample_file(n, "anemometer"),
-                                     anemometer_name="a.txt"), s) for n in ("calm", "steady", "gusty", "survey")]
+    works = [screen_flight(load_flight(sample_file(n), "f.csv", anemometer=sample_file(n, "anemometer"),
+                                     anemometer_name="a.txt"), s)[2] for n in ("calm", "steady", "gusty", "survey")]
     client = make_client(sample_library, max_work=int(1.05 * max(works)))
     assert client.get("/api/health").json()["limits"]["max_work"] == int(1.05 * max(works))
     ids = list(sample_ids(client).values())

@@ -92,14 +92,14 @@ def _fleet():
 
 @pytest.mark.parametrize("loss_sweep", [None, 6])
 def test_the_work_estimate_is_what_the_evaluation_charges(loss_sweep):
-    """flight_work (the estimate made before anything flies) against the element-steps the simulator
+    """The work estimate screen_flight makes before anything flies against the element-steps the simulator
     charges as it flies: within WORK_ESTIMATE_TOL, so the ceiling refuses what it would have refused later."""
     from homewind.core import budget
-    from homewind.core.evaluate import PREP_ELEMENT_STEPS, Settings, flight_work
+    from homewind.core.evaluate import PREP_ELEMENT_STEPS, Settings, screen_flight
 
     methods = ("replay", "wpm", "triangle", "flow", "bearing")
     s = Settings(methods, MethodParams(), "physical", None, 8, 0, None, loss_sweep)
-    estimate = sum(flight_work(f, s) for _, f in _fleet())
+    estimate = sum(screen_flight(f, s)[2] for _, f in _fleet())
     with budget.limits(None, 10**15):
         evaluate_flights(_fleet(), methods, MethodParams(), preset="physical", overrides=None, draws=8, seed=0,
                          loss_sweep=loss_sweep)
@@ -112,11 +112,11 @@ def test_a_batch_over_the_ceiling_is_refused_whole_before_any_flight_flies():
     """Not 200 for the flights that fit before the ceiling and errors for the rest (the REST trial's bug): a
     WorkLimit for the request, before the first flight is flown."""
     from homewind.core import budget
-    from homewind.core.evaluate import EVALUATE_TOO_BIG, Settings, evaluate_settings, flight_work
+    from homewind.core.evaluate import EVALUATE_TOO_BIG, Settings, evaluate_settings, screen_flight
 
     s = Settings(("replay", "triangle"), MethodParams(), "physical", None, 4, 0, None, 5)
     flights = _fleet()
-    one = flight_work(flights[0][1], s)
+    one = screen_flight(flights[0][1], s)[2]
     flown = []
     with budget.limits(None, 2 * one), pytest.raises(budget.WorkLimit) as exc:   # room for about two of three
         evaluate_settings(flights, s, flown=lambda: flown.append(1))

@@ -26,7 +26,7 @@ def test_auto_keeps_the_anemometer_and_attitude_replaces_it(realdata):
     assert auto.has_airflow and not auto.airflow_from_attitude
     assert att.has_airflow and att.airflow_from_attitude
     # the same fit as the attitude path of a log without an anemometer, bit for bit
-    bare = auto.replace(airflow_north=None, airflow_east=None, airflow_valid=None, airflow_meta=None)
+    bare = auto.without_airflow()
     ref, reason = with_attitude_airflow(bare)
     assert reason is None
     np.testing.assert_array_equal(att.airflow_north, ref.airflow_north)

@@ -46,13 +46,11 @@ def dashboard_csp(tile_origin: str | None = None) -> str:
             .replace("connect-src 'self'", f"connect-src 'self' {tile_origin}"))
 
 
-def policy_for(path: str, tile_origin: str | None = None) -> str:
-    """The Content-Security-Policy of the response to ``path`` (``tile_origin``: the base map's, if any)."""
+def policy_kind(path: str) -> str:
+    """Which policy the response to ``path`` carries: "docs", "report" or "dashboard"."""
     if path == "/docs" or path.startswith("/docs/"):
-        return DOCS_CSP
-    if _REPORT_PATH.match(path):
-        return REPORT_CSP
-    return dashboard_csp(tile_origin)
+        return "docs"
+    return "report" if _REPORT_PATH.match(path) else "dashboard"
 
 
 class SecurityHeaders:
@@ -61,13 +59,15 @@ class SecurityHeaders:
     def __init__(self, app, tile_origin: str | None = None):
         self.app = app
         self.tile_origin = tile_origin
-        dashboard_csp(tile_origin)  # refuse a bad origin at start-up, not per request
+        # the three policies encoded once (a bad origin is refused here, at start-up); each response picks one
+        self._policies = {kind: policy.encode() for kind, policy in
+                          (("docs", DOCS_CSP), ("report", REPORT_CSP), ("dashboard", dashboard_csp(tile_origin)))}
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        extra = (*_COMMON, (b"content-security-policy", policy_for(scope.get("path", ""), self.tile_origin).encode()))
+        extra = (*_COMMON, (b"content-security-policy", self._policies[policy_kind(scope.get("path", ""))]))
 
         async def send_with_headers(message):
             if message["type"] == "http.response.start":

@@ -316,7 +316,7 @@ def compare_winds(flight: Flight, k: float, window_s: float = 30.0) -> dict | No
     """
     if not flight.has_airflow or flight.airflow_from_attitude:
         return None
-    bare = flight.replace(airflow_north=None, airflow_east=None, airflow_valid=None, airflow_meta=None)
+    bare = flight.without_airflow()
     virtual, reason = with_attitude_airflow(bare)
     if reason is not None:
         return {"reason": reason}

@@ -37,8 +37,9 @@ from homewind.core import budget, losssweep
 from homewind.core.lasso import LassoModel, fit_from_stats, flight_stats
 from homewind.core.methods import STRAIGHT_LINE
 from homewind.core.metrics import P90, error_summary, finite_percentile, success_rates
-from homewind.core.plan import MethodParams, MethodRun, prepare, run_methods
+from homewind.core.plan import MethodParams, MethodRun, Prepared, prepare, run_methods
 from homewind.core.scenario import resolve_scenario
+from homewind.core.simulator import horizon
 from homewind.errors import HomewindError, RequestError
 from homewind.flight import Flight
 
@@ -76,37 +77,42 @@ def _default_summary(run: MethodRun) -> dict:
             "median_error_m": float(np.median(run.metrics.error_m)) if run.metrics else float("nan")}
 
 
-def screen_flight(flight: Flight, s: Settings) -> tuple[HomewindError | None, np.ndarray | None]:
-    """(why the flight cannot be evaluated or None, its LASSO statistics when it has airflow)."""
+def screen_flight(flight: Flight, s: Settings) -> tuple[HomewindError | None, np.ndarray | None, int]:
+    """(why the flight cannot be evaluated or None, its LASSO statistics when it has airflow, its work
+    estimate [element-steps], :func:`work_estimate`; 0 when it cannot be evaluated)."""
+
+    def at_loss():  # one moment: the evaluated one; a sweep: the farthest point, its longest straight return
+        return prepare(flight, s.preset, s.overrides, loss_time_s=s.loss_time_s, wind_window_s=s.params.wind_window_s)
+
     try:
-        if s.loss_sweep is None:
-            prepare(flight, s.preset, s.overrides, loss_time_s=s.loss_time_s, wind_window_s=s.params.wind_window_s)
-        else:
-            losssweep.loss_instants(flight, s.loss_sweep)
+        times = None if s.loss_sweep is None else losssweep.loss_instants(flight, s.loss_sweep)
+        prep = at_loss() if times is None else None
     except HomewindError as exc:
-        return exc, None
-    return None, flight_stats(flight) if flight.has_airflow else None
+        return exc, None, 0
+    if prep is None:
+        try:
+            prep = at_loss()
+        except HomewindError:  # each moment of the sweep will say why it cannot be flown
+            prep = None
+    return None, flight_stats(flight) if flight.has_airflow else None, work_estimate(s, prep, times)
 
 
-def flight_work(flight: Flight, s: Settings) -> int:
-    """An estimate [element-steps] of evaluating ``flight`` under ``s``, made before anything is flown: every
-    draw of every method at every moment for its horizon (a straight-line method's at the farthest point, the
-    longest return, a retrace method's the forward phase of each moment) plus :data:`PREP_ELEMENT_STEPS` per
-    moment. One preparation, at the farthest point (cached for the evaluation that follows)."""
+def work_estimate(s: Settings, prep: Prepared | None, times: np.ndarray | None) -> int:
+    """An estimate [element-steps] of evaluating a flight under ``s``, made before anything is flown: every
+    draw of every method at every moment (``times`` [s] of a sweep, else the one of ``prep``) for its horizon
+    (a straight-line method's at ``prep``, the farthest point, the longest return; a retrace method's the
+    forward phase of each moment) plus :data:`PREP_ELEMENT_STEPS` per moment."""
+    moments = 1 if times is None else int(times.size)
+    if prep is None:
+        return moments * PREP_ELEMENT_STEPS
     straight = sum(1 for m in s.methods if m in STRAIGHT_LINE)
     retrace = len(s.methods) - straight
-    try:
-        prep = prepare(flight, s.preset, s.overrides, loss_time_s=s.loss_time_s, wind_window_s=s.params.wind_window_s)
-    except HomewindError:  # the flight is screened out (or each of its moments says why): no simulation
-        return PREP_ELEMENT_STEPS
-    if s.loss_sweep is None:
-        return s.draws * (straight * prep.ctx.steps_straight + retrace * prep.rec.steps) + PREP_ELEMENT_STEPS
-    times = losssweep.loss_instants(flight, s.loss_sweep)
-    dt = prep.rec.dt
-    takeoff = float(prep.rec.t[0])
-    forward_steps = float(np.sum(np.maximum((times - takeoff) / dt, 1.0)))
-    return int(s.draws * (straight * times.size * prep.ctx.steps_straight + retrace * forward_steps)
-               + times.size * PREP_ELEMENT_STEPS)
+    if times is None:
+        forward_steps = float(horizon(prep.ctx, retrace=True))
+    else:  # each moment's own forward phase, from takeoff
+        forward_steps = float(np.sum(np.maximum((times - float(prep.rec.t[0])) / prep.rec.dt, 1.0)))
+    return int(s.draws * (straight * moments * horizon(prep.ctx, retrace=False) + retrace * forward_steps)
+               + moments * PREP_ELEMENT_STEPS)
 
 
 EVALUATE_TOO_BIG = "ask for fewer flights, loss moments (loss_sweep), draws or methods, or a longer dt_s"
@@ -145,7 +151,7 @@ def evaluate_flight(name: str, flight: Flight, s: Settings, lasso_model: LassoMo
         # a library LASSO without a model finds no training flight in the empty library: it says so
         runs = run_methods(prep, s.methods, s.params, draws=s.draws, seed=s.seed,
                            lasso_model=lasso_model if library else None)
-        entry = {"flight": name, "distance_m": prep.rec.distance_m, "loss_time_s": prep.rec.time_s,
+        entry = {"flight": name, "distance_m": prep.rec.distance_m, "loss_time_s": round(prep.rec.time_s, losssweep.TIME_DECIMALS),
                  "notes": list(prep.notes), "results": [summary(r) for r in runs]}
         for run in runs:
             if run.metrics is not None:
@@ -230,11 +236,10 @@ def evaluate_settings(flights: Sequence[tuple[str, Flight]], s: Settings,
     # first what can fail per flight, so a flight that cannot be rescued is also kept out of the libraries
     screened = [screen_flight(f, s) for _, f in flights]
     # the whole batch against the work ceiling before any flight is flown (a 422, not a subset of the flights)
-    budget.check_estimate(sum(flight_work(f, s) for (_, f), (problem, _) in zip(flights, screened, strict=True)
-                              if problem is None), EVALUATE_TOO_BIG)
-    models = library_models([st for _, st in screened], s)
+    budget.check_estimate(sum(work for _, _, work in screened), EVALUATE_TOO_BIG)
+    models = library_models([st for _, st, _ in screened], s)
     per_flight, failures, contributions = [], [], []
-    for i, ((name, flight), (problem, _)) in enumerate(zip(flights, screened, strict=True)):
+    for i, ((name, flight), (problem, _, _)) in enumerate(zip(flights, screened, strict=True)):
         if problem is None:
             try:
                 entry, contrib = evaluate_flight(name, flight, s, models[i], summary)

@@ -100,14 +100,6 @@ def default_loss_time(flight: Flight) -> float:
 NEVER_LEFT_M = 1.0  # [m] a log whose track stays this close to takeoff never left home (GNSS noise ~1 m)
 
 
-def _max_distance(tracks: tuple) -> float:
-    """Largest distance from home [m] of (dead-reckoned north, east, GNSS track or None): GNSS where it has it."""
-    dr_n, dr_e, track = tracks
-    n, e = (track[0], track[1]) if track is not None else (dr_n, dr_e)
-    d = np.hypot(n, e)
-    return float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
-
-
 def _step_means(grid: np.ndarray, t: np.ndarray, values: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
     """Step means over the grid of a signal held constant from each sample to the next (left Riemann).
 
@@ -159,9 +151,7 @@ def forward_record(
     n = int(round(span / dt_s))
     budget.check_steps(n, f"the forward phase ({span:.6g} s) at dt_s {dt_s:g} s")
     if n < 1 and (loss_time_s is None or by_default):  # the default rule found no moment worth a return
-        if tracks is None:
-            tracks = (*dead_reckon_from_origin(flight), gnss_track(flight))
-        far = _max_distance(tracks)
+        far = reconstruct(flight).max_distance_m  # the default rule's own distance (an error path: cheap enough)
         if far < NEVER_LEFT_M:
             raise RequestError(f"the drone is never more than {far:.1f} m from its takeoff point in this log: "
                                "there is no way home to fly")

@@ -194,8 +194,9 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
     """
     if not jobs:
         return []
+    cost = work(jobs, draws)  # [element-steps] charged here (unless the caller did) and sizing the engine
     if not charged:
-        budget.charge(work(jobs, draws))
+        budget.charge(cost)
     noise = noise if noise is not None and (noise.seed, noise.draws) == (seed, draws) else Noise(seed, draws)
     ctx_index: dict[int, int] = {}
     contexts: list[ReturnContext] = []
@@ -241,7 +242,7 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
     el_wind = np.full(n_el, -1, dtype=np.int64)
     starts = np.concatenate(([0], np.cumsum(sizes)))
     n_routes = n_wind = 0
-    horizon = 1
+    longest = 1  # [steps] the longest element's horizon: the route and recorded-wind arrays' length
     for j, job in enumerate(jobs):
         c = ctx_index[id(job.ctx)]
         ji[j] = (c, job.policy.code, int(getattr(job.policy, "sign", "plus") == "plus"))
@@ -252,8 +253,7 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
         sl = slice(starts[j], starts[j + 1])
         el_alpha[sl] = np.broadcast_to(np.asarray(a, dtype=float), (sizes[j],))
         el_beta[sl] = np.broadcast_to(np.asarray(b, dtype=float), (sizes[j],))
-        steps = job.ctx.rec.steps if job.policy.retrace else job.ctx.steps_straight
-        horizon = max(horizon, steps)
+        longest = max(longest, horizon(job.ctx, job.policy.retrace))
         if job.route:
             el_route[starts[j]] = n_routes
             n_routes += 1
@@ -288,18 +288,18 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
     overlapped = (ci[c_el, K.CI_OVERLAP] == 1) | (m_el == K.FLOW)
     ist[:, K.I_PHASE] = np.where((m_el <= K.RETRACE_MAX) | overlapped, K.CRUISE, K.CLIMB)
     ist[:, K.I_ACTIVE] = 1
-    route = K.empty_route(n_routes, horizon)
+    route = K.empty_route(n_routes, longest)
     for j, job in enumerate(jobs):
         slot = el_route[starts[j]]
         if slot >= 0:
             route[slot, 0] = (0.0, *job.ctx.rec.true_start, float(job.ctx.rec.up[-1]))
     ist[el_route >= 0, K.I_ROUTE_N] = 1
-    wind_rec = np.zeros((max(n_wind, 1), horizon if n_wind else 1, 2))
+    wind_rec = np.zeros((max(n_wind, 1), longest if n_wind else 1, 2))
     flow = bool(np.any(m_el == K.FLOW))
 
     n_chunk = 0
     active = n_el
-    kernel = engine_for(work(jobs, draws), engine)
+    kernel = engine_for(cost, engine)
     parallel = kernel is not K and n_el >= PARALLEL_MIN_ELEMENTS and _parallel_lock.acquire(blocking=False)
     if parallel:  # draw by draw, every job in turn: each core's block holds the same mix of jobs
         order = np.lexsort((el_job, el_draw)).astype(np.int64)
@@ -307,7 +307,7 @@ def simulate_jobs(jobs: Sequence[Job], *, draws: int, seed: int, noise: Noise | 
     else:
         advance = kernel.advance
     try:
-        while active and n_chunk * CHUNK < horizon:
+        while active and n_chunk * CHUNK < longest:
             budget.check()  # a run past its deadline stops here, within a chunk of steps
             g_u, gust_n, sens_n, flow_n = noise.chunk(n_chunk, flow=flow)
             if flow_n is None:

@@ -169,7 +169,8 @@ def read_table(
             table.warnings.append(_compare_copies(name, col, other, mine, theirs, lines))
     _drop_empty_rows(table, [r for r in numeric if r not in lenient])
     short = _cut_off_fields(data, len(columns), delimiter)
-    if short is not None and table.rows:
+    last_line = max(data.count(b"\n"), data.count(b"\r")) + 1  # the cut line's number (no terminator after it)
+    if short is not None and table.rows and int(table.lines[-1]) == last_line:  # not dropped as empty already
         # its last cell may be cut inside a number (12.34 of 12.3456): the row cannot be trusted
         table.warnings.append(f"line {int(table.lines[-1])} has {short} of the header's {len(columns)} fields and no "
                               "line end: the file looks cut off (an interrupted download or copy); the line is ignored")

@@ -27,7 +27,6 @@ the 1-based line and the field.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from datetime import datetime, tzinfo
 from pathlib import Path
@@ -54,7 +53,6 @@ from homewind.ingest.trisonica_records import (  # noqa: F401  (re-exported: the
     start_epoch,
 )
 
-MAX_HEADER_CHARS = 65_536  # a DJI CSV header is a few kB; a longer first line is not one
 MAX_RATE_HZ = 1000.0  # the sensor outputs at most a few tens of Hz; beyond this the rate is a typo
 
 
@@ -164,12 +162,13 @@ def parse_trisonica(
     ):
         raise ParseError(name, f"rate_hz must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate_hz!r}", column="rate_hz")
     lines = _lines(data)
-    refuse_subtitles(_head(lines), name, "the TriSonica anemometer log")
+    head = _head(lines)
+    refuse_subtitles(head, name, "the TriSonica anemometer log")
     col = Collector(name)
     header = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if header is None:
         raise ParseError(name, "the file is empty: no TriSonica record")
-    _refuse_flight_log(lines, header, name)
+    _refuse_flight_log(head, name)
     if looks_like_header(lines[header]):
         clock = read_csv(lines, header, col, naive_tz, start_utc)
     else:
@@ -177,30 +176,20 @@ def parse_trisonica(
     return _finish(col, clock, orientuv)
 
 
-def _refuse_flight_log(lines: list[str], first: int, name: str) -> None:
+def _refuse_flight_log(head: bytes, name: str) -> None:
     """A DJI flight log given as the anemometer log (the swapped files): say so at its header line.
+    The flight-log sniffer reads the log's ``head`` (:func:`_head`) as it would a flight log's; anything it
+    refuses is no flight log."""
+    from homewind.ingest.detect import sniff
 
-    ``first``: index of the first non-blank line (a ``sep=,`` line before the header is skipped).
-    """
-    from homewind.ingest.columns import split_name
-    from homewind.ingest.detect import detect_dialect
-
-    at = first
-    has_sep = lines[at].strip().strip('"').lower().startswith("sep=")
-    if has_sep:
-        at = next((i for i in range(at + 1, len(lines)) if lines[i].strip()), None)
-        if at is None:
-            return
-    if len(lines[at]) > MAX_HEADER_CHARS:  # no DJI header is this long (a single 1 MB line is data)
-        return
     try:
-        cells = next(csv.reader([lines[at].strip()]), [])
-    except csv.Error:
+        sniffed = sniff(head, name)
+    except ParseError:
         return
-    dialect = detect_dialect([split_name(c, i) for i, c in enumerate(cells)], has_sep)
-    if dialect is not None:
-        raise ParseError(name, f"this is a DJI flight log ({dialect} export), not a TriSonica anemometer log: give it "
-                               "as the flight log, and the TriSonica file as the anemometer log", line=at + 1)
+    if sniffed.dialect is not None:
+        raise ParseError(name, f"this is a DJI flight log ({sniffed.dialect} export), not a TriSonica anemometer log: "
+                               "give it as the flight log, and the TriSonica file as the anemometer log",
+                         line=sniffed.header_line)
 
 
 def _read_lines(

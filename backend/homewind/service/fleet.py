@@ -25,7 +25,6 @@ from homewind.core.evaluate import (
     batch_scenario,
     error_entry,
     evaluate_flight,
-    flight_work,
     library_models,
     no_flight_error,
     pool,
@@ -94,14 +93,10 @@ def _load(spec: FlightSpec | StoredFlightSpec) -> Flight:
 
 def _screen_task(spec: FlightSpec, s: Settings):
     """(the problem that keeps the flight out or None, its LASSO statistics, its work estimate)."""
-    work = 0
     try:
-        flight = _load(spec)
-        problem, stats = screen_flight(flight, s)
-        if problem is None:
-            work = flight_work(flight, s)
+        problem, stats, work = screen_flight(_load(spec), s)
     except HomewindError as exc:  # a file that cannot be read is a flight that cannot be flown
-        problem, stats = exc, None
+        problem, stats, work = exc, None, 0
     return (None if problem is None else (type(problem).__name__, problem.code, str(problem),
                                           getattr(problem, "field", None))), stats, work
 

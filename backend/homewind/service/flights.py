@@ -257,7 +257,7 @@ def _chosen_airflow(flight: Flight, airflow: str, log_name: str) -> Flight:
     """
     from homewind.core.attitude import with_attitude_airflow
 
-    bare = flight.replace(airflow_north=None, airflow_east=None, airflow_valid=None, airflow_meta=None)
+    bare = flight.without_airflow()
     if airflow == "none":
         return bare
     out, reason = with_attitude_airflow(bare)

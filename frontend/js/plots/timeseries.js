@@ -87,9 +87,10 @@ export async function moveLossLine(el, t) {
  * A handle over the loss line: drag it (mouse, touch or pen), or focus it and use the arrow keys,
  * to move the GNSS-loss time. `onMove(t)` while dragging (the line follows), `onDrop(t)` once let
  * go: the caller sets the loss time there, which is the slider's and the URL's state.
- * `wrap` is a positioned parent of `el`; `duration` [s] bounds the time.
+ * `wrap` is a positioned parent of `el`; `duration` [s] bounds the time; `signal` (the view's) removes the
+ * window listener when the view goes.
  */
-export function attachLossDrag(wrap, el, { duration, onMove, onDrop }) {
+export function attachLossDrag(wrap, el, { duration, onMove, onDrop, signal }) {
   const handle = document.createElement("div");
   handle.className = "loss-handle";
   handle.id = "loss-handle";
@@ -164,8 +165,9 @@ export function attachLossDrag(wrap, el, { duration, onMove, onDrop }) {
     onDrop(t);
   });
   el.addEventListener("homewind:drawn", place);
+  // called after drawTimeseries, so Plotly's event hooks exist (el.on)
   if (typeof el.on === "function") el.on("plotly_relayout", place);
-  else el.addEventListener("homewind:drawn", () => { if (typeof el.on === "function" && !el.dataset.dragBound) { el.dataset.dragBound = "true"; el.on("plotly_relayout", place); } }, { once: true });
-  window.addEventListener("resize", () => requestAnimationFrame(place));
+  // the view's signal ends with the view: no listener (and no old plot) outlives it
+  window.addEventListener("resize", () => requestAnimationFrame(place), { signal });
   return { place, handle };
 }

@@ -279,6 +279,7 @@ export async function render(root, { id, params, signal }) {
   attachLossDrag(tsWrap, elTs, {
     duration: flight.duration_s ?? series.t[series.t.length - 1],
     onDrop: (t) => controls.setLossTime(t),
+    signal,
   }).place();
   // interactive now: the forward plots are drawn and the controls work; the first result
   // follows (a change before it arrives simply aborts it and asks again)

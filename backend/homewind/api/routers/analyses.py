@@ -89,6 +89,15 @@ RUNS: dict[str, tuple[Callable[..., dict], bool]] = {  # kind -> (service functi
 }
 
 
+def cache_key(kind: str, flight_id: str, req: dict) -> str | None:
+    """The result cache's key of one flight's ``kind`` analysis, or None when it is not cached: a LASSO
+    trained on the library depends on the other flights too. The exports and the report look the rescue
+    up by the same key."""
+    if req.get("lasso_train") == "library" and RUNS[kind][1]:
+        return None
+    return ResultCache.key(kind, flight_id, req)
+
+
 def flight_result(lib: Library, kind: str, flight_id: str, req: dict) -> dict:
     """The ``kind`` analysis of one stored flight, with its bundle. CPU-bound."""
     run, trains = RUNS[kind]
@@ -111,9 +120,8 @@ async def _flight_analysis(state: AppState, request: Request, kind: str, flight_
     results are still cached. ``X-Homewind-Cache: hit|shared|miss|off`` says what happened.
     """
     await run_in_threadpool(state.library.get_row, flight_id)
-    library_trained = req.get("lasso_train") == "library" and RUNS[kind][1]
-    key = ResultCache.key(kind, flight_id, req)
-    cache = None if library_trained else state.results
+    key = cache_key(kind, flight_id, req)
+    cache = None if key is None else state.results
 
     async def make() -> bytes:
         return await state.runner.run(flight_task, kind, flight_id, req, what=f"the {kind}", key=flight_id,

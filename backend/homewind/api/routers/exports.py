@@ -25,14 +25,13 @@ from fastapi import APIRouter, Body, Depends, Query, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from homewind.api.cache import ResultCache
 from homewind.api.errors import Conflict
 from homewind.api.jsonable import dumps, jsonable
 from homewind.api.models import GeoJSONFeatureCollection
 from homewind.api.models.base import Preset
 from homewind.api.openapi import bearer
 from homewind.api.requests import parse_text
-from homewind.api.routers.analyses import input_record
+from homewind.api.routers.analyses import cache_key, input_record
 from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES, METHODS, RESCUE_EXAMPLES, RescueRequest
 from homewind.api.state import AppState, State
@@ -103,19 +102,11 @@ def require_origin(flight: Flight, flight_id: str) -> tuple[float, float]:
 
 
 def cached_rescue(state: AppState, flight_id: str, req: dict) -> bytes | None:
-    """The body ``POST /rescue`` cached for this flight and request (the dashboard exports what it shows), or None.
-
-    The request is keyed as the rescue route keys its body (through :class:`RescueRequest`), so the
-    same JSON sent to both finds the entry; a request the model refuses, or one whose LASSO trains
-    on the library (never cached), finds nothing and is computed.
-    """
-    if req.get("lasso_train") == "library":
-        return None
-    try:
-        normal = RescueRequest.model_validate(req).as_request()
-    except ValueError:  # pydantic's ValidationError: the rescue itself will say what is wrong
-        return None
-    return state.results.peek(ResultCache.key("rescue", flight_id, normal))
+    """The body ``POST /rescue`` cached for this flight and request (the dashboard exports what it shows), or
+    None. The request arrives here as the rescue route's does (a validated :class:`RescueRequest`, the GET's
+    ``request=`` text through the same model), so the same JSON finds the same key."""
+    key = cache_key("rescue", flight_id, req)
+    return None if key is None else state.results.peek(key)
 
 
 def export_task(lib: Library, flight_id: str, fmt: str, req: dict, cached: bytes | None = None) -> bytes | str:
