@@ -105,6 +105,11 @@ def _flight_meta(flight: Flight, place: dict | None = None) -> dict:
     }
 
 
+def input_shas(inputs: dict[str, bytes]) -> dict[str, str]:
+    """Role -> sha256 (hex) of each input file: what identifies an upload's bytes."""
+    return {role: hashlib.sha256(data).hexdigest() for role, data in inputs.items()}
+
+
 def reading_key(load_params: dict, has_anemometer: bool, location_stripped: bool) -> str:
     """What makes two uploads of the same bytes the same flight: the options that change the reading.
 
@@ -277,14 +282,16 @@ class Library:
         location_stripped: bool = False,
         sample: bool = False,
         place: dict | None = None,
+        shas: dict[str, str] | None = None,
     ) -> dict:
         """Store one flight atomically and return its row.
 
         ``inputs`` maps "log" (required) and "anemometer" (optional) to the uploaded bytes;
         their sha256 are recorded always, the bytes only when ``keep_originals``. ``place``: the
-        flight's :func:`~homewind.api.localtime.place_and_time`, when the caller computed it.
+        flight's :func:`~homewind.api.localtime.place_and_time`, when the caller computed it; ``shas``:
+        :func:`input_shas` of the inputs, when the caller has them (an upload hashes its files once).
         """
-        shas = {role: hashlib.sha256(data).hexdigest() for role, data in inputs.items()}
+        shas = input_shas(inputs) if shas is None else shas
         flight_id = secrets.token_hex(6)
         if keep_originals:
             for role, data in inputs.items():
@@ -400,28 +407,34 @@ class Library:
         }
 
     @staticmethod
-    def upload_key(inputs: dict[str, bytes], load_params: dict, location_stripped: bool) -> str:
-        """What two uploads share when they are the same flight (:meth:`find_duplicate`'s rule), as one string."""
-        shas = {role: hashlib.sha256(data).hexdigest() for role, data in sorted(inputs.items())}
-        return json.dumps([shas, reading_key(load_params, "anemometer" in shas, location_stripped)])
+    def upload_key(shas: dict[str, str], load_params: dict, location_stripped: bool) -> str:
+        """What two uploads share when they are the same flight (:meth:`find_duplicate`'s rule), as one string;
+        ``shas``: :func:`input_shas` of the inputs."""
+        return json.dumps([dict(sorted(shas.items())), reading_key(load_params, "anemometer" in shas, location_stripped)])
 
-    def find_duplicate(self, inputs: dict[str, bytes], load_params: dict, location_stripped: bool) -> dict | None:
-        """The row of a flight stored from the same inputs (same sha256) read the same way, or None.
+    def find_duplicate(self, shas: dict[str, str], load_params: dict, location_stripped: bool,
+                       prefer: str | None = None) -> dict | None:
+        """The row of a flight stored from the same inputs (``shas``: :func:`input_shas`) read the same way, or None:
+        the oldest such flight, or the one with id ``prefer`` when it is one of them (a replay's own flight).
 
         "Read the same way" is :func:`reading_key`: a re-read of the same file with another column
         mapping or convention is a different flight, a second upload with another name is not.
         """
-        shas = {role: hashlib.sha256(data).hexdigest() for role, data in inputs.items()}
+        if "log" not in shas:
+            return None
         key = reading_key(load_params, "anemometer" in shas, location_stripped)
         rows = self._conn().execute("SELECT * FROM flights WHERE sha256_log = ? ORDER BY created, rowid",
                                     (shas["log"],))
+        found = None
         for r in rows:
             if r["sha256_anemometer"] != shas.get("anemometer"):
                 continue
             stored = json.loads(r["load_params"])
             if reading_key(stored, bool(r["sha256_anemometer"]), bool(r["location_stripped"])) == key:
-                return self._row_dict(r)
-        return None
+                if prefer is None or r["id"] == prefer:
+                    return self._row_dict(r)
+                found = found or r
+        return None if found is None else self._row_dict(found)
 
     def count(self) -> int:
         """Number of flights."""

@@ -33,6 +33,7 @@ def steps(total: int, desc: str, unit: str) -> Iterator[tqdm]:
     try:
         yield bar
         bar.update(bar.total - bar.n)  # steps that were skipped (a flight that cannot be flown) still end the bar
+        bar.refresh()  # drawn full, even when the last steps came within tqdm's 0.1 s redraw interval
     finally:
         bar.close()
 

@@ -217,6 +217,17 @@ def split_log_arg(arg: str) -> tuple[str, str | None, str | None]:
     return log, anemometer, (mapping if sep else None)
 
 
+def _reading_options(args: argparse.Namespace) -> dict:
+    """The load options the command's flags give every log (the mapping aside: a log may have its own);
+    ``airflow`` and ``utc_offset_h`` are left out at their defaults, so bundles read as before."""
+    options = {"clock_offset_s": _number(getattr(args, "clock_offset", "0"), "--clock-offset")}
+    if getattr(args, "airflow", "auto") != "auto":
+        options["airflow"] = args.airflow
+    if getattr(args, "utc_offset", None) is not None:
+        options["utc_offset_h"] = _number(args.utc_offset, "--utc-offset")
+    return options
+
+
 def _read_inputs(path: str, args: argparse.Namespace, anemometer: str | None = None,
                  mapping_text: str | None = None) -> tuple[dict, dict, dict, dict]:
     """(file bytes, file names, load options, bundle input record) of one log (and anemometer log)."""
@@ -225,17 +236,12 @@ def _read_inputs(path: str, args: argparse.Namespace, anemometer: str | None = N
 
     mapping_text = args.mapping if mapping_text is None else mapping_text
     mapping = parse_mapping_arg(mapping_text) if mapping_text is not None else None
-    offset = _number(getattr(args, "clock_offset", "0"), "--clock-offset")
     log_path = Path(path)
     files = {"log": log_path.read_bytes()}
     names = {"log_name": log_path.name, "anemometer_name": Path(anemometer).name if anemometer else None}
     if anemometer is not None:
         files["anemometer"] = Path(anemometer).read_bytes()
-    options = {"mapping": mapping, "clock_offset_s": offset}
-    if getattr(args, "airflow", "auto") != "auto":  # left out at its default: bundles read as before
-        options["airflow"] = args.airflow
-    if getattr(args, "utc_offset", None) is not None:
-        options["utc_offset_h"] = _number(args.utc_offset, "--utc-offset")
+    options = {"mapping": mapping, **_reading_options(args)}
     record = input_record(path, files, {**names, **{k: v for k, v in options.items() if v is not None}})
     return files, names, options, record
 
@@ -412,7 +418,7 @@ def _evaluate_on_cluster(args: argparse.Namespace, req: dict) -> tuple[dict, lis
     """``evaluate --scheduler``: the workers read the logs (service.fleet); here only the bundle's hashes."""
     from homewind.service.fleet import FlightSpec, evaluate_paths
 
-    offset = _number(getattr(args, "clock_offset", "0"), "--clock-offset")
+    options = _reading_options(args)
     specs, records = [], []
     for arg in args.logs:
         log, anemometer, mapping = split_log_arg(arg)
@@ -420,8 +426,7 @@ def _evaluate_on_cluster(args: argparse.Namespace, req: dict) -> tuple[dict, lis
         for path in (log, anemometer):
             if path is not None and not Path(path).is_file():  # before a cluster starts: a typo is instant
                 raise FileNotFoundError(2, "No such file or directory", path)
-        utc = _number(args.utc_offset, "--utc-offset") if args.utc_offset is not None else None
-        specs.append(FlightSpec(log, log, anemometer, mapping, offset or 0.0, args.airflow, utc))
+        specs.append(FlightSpec(log, log, anemometer, mapping, **options))
         if args.bundle is not None:  # the workers read the logs; here only their hashes, for the bundle
             records.append(_read_inputs(log, args, anemometer, mapping)[3])
     with progress.steps(len(specs), f"flying on {args.scheduler}", "flights") as bar:

@@ -10,6 +10,7 @@ MAX_DRAWS = 2000
 # the load option ``airflow`` (service.flights.load_flight): the anemometer where one flew, else the wind from
 # the attitude (auto); the wind from the attitude even when an anemometer flew; no airflow at all
 AIRFLOW_CHOICES = ("auto", "attitude", "none")
+UTC_OFFSET_MAX_H = 14.0  # [h] the load option utc_offset_h: every civil zone is within ±14 h of UTC
 MAX_INSTANT_DRAWS = 100_000  # loss sweep: instants × draws (× methods runs): ~10 s of work on one core
 
 # THE defaults table (issue 11): what a request that leaves a key out gets, at every door (CLI flags,

@@ -40,7 +40,7 @@ from homewind.core import checks
 from homewind.core.forward import gnss_track, reconstruct
 from homewind.errors import ParseError, RequestError
 from homewind.flight import Flight
-from homewind.service.defaults import AIRFLOW_CHOICES
+from homewind.service.defaults import AIRFLOW_CHOICES, UTC_OFFSET_MAX_H
 
 
 def _num(x: float | None, digits: int) -> float | None:
@@ -139,9 +139,9 @@ def load_flight(
     if anemometer is not None and airflow != "auto":
         raise RequestError(f"airflow={airflow} does not use an anemometer log: give none, or airflow=auto",
                            "airflow")
-    if utc_offset_h is not None and not (math.isfinite(utc_offset_h) and -14.0 <= utc_offset_h <= 14.0):
-        raise RequestError("must be a number of hours from -14 to 14 (the log's local clock against UTC)",
-                           "utc_offset_h")
+    if utc_offset_h is not None and not (math.isfinite(utc_offset_h) and abs(utc_offset_h) <= UTC_OFFSET_MAX_H):
+        raise RequestError(f"must be a number of hours from -{UTC_OFFSET_MAX_H:g} to {UTC_OFFSET_MAX_H:g} (the log's "
+                           "local clock against UTC)", "utc_offset_h")
     start = parse_start_utc(anemometer_start_utc)
     flight = parse_flight_log(log, log_name, mapping=mapping, utc_offset_h=utc_offset_h)
     if airflow != "auto":

@@ -17,11 +17,12 @@ from homewind.api.openapi import bearer
 from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import State
-from homewind.api.storage import Library
+from homewind.api.storage import Library, input_shas
 from homewind.api.uploads import UploadForm, load_upload, read_upload
 from homewind.core import checks
 from homewind.core.forward import gnss_track, reconstruct
 from homewind.flight import Flight
+from homewind.service.defaults import AIRFLOW_CHOICES, UTC_OFFSET_MAX_H
 from homewind.service.flights import analyze_summary, strip_location
 
 router = APIRouter(tags=["flights"])
@@ -47,11 +48,11 @@ UPLOAD_BODY = {
                         "mapping": {"type": "string", "description": "preset name or JSON column mapping"},
                         "clock_offset_s": {"type": "number", "description": "[s] added to the anemometer clock"},
                         "orientuv": {"type": "string", "enum": ["std", "ati", "otsm"]},
-                        "airflow": {"type": "string", "enum": ["auto", "attitude", "none"],
+                        "airflow": {"type": "string", "enum": list(AIRFLOW_CHOICES),
                                     "description": "auto = the anemometer where one flew, else the wind from the "
                                                    "attitude; attitude = the wind from the attitude even then; "
                                                    "none = no airflow"},
-                        "utc_offset_h": {"type": "number", "minimum": -14, "maximum": 14,
+                        "utc_offset_h": {"type": "number", "minimum": -UTC_OFFSET_MAX_H, "maximum": UTC_OFFSET_MAX_H,
                                          "description": "[h] zone of the log's local wall clock (FlightReader, "
                                                         "TXTlogToCSV): its UTC start is then known"},
                         "strip_location": {"type": "boolean", "description": "keep only local north/east"},
@@ -112,11 +113,11 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
     start time and the original files are not stored (their sha256 are).
     """
     form = await read_upload(request, max_rows=state.settings.max_rows)
-    key = await run_in_threadpool(Library.upload_key, form.inputs(), form.load_params(), form.strip_location)
+    shas = await run_in_threadpool(input_shas, form.inputs())  # hashed once: the lock, the check, the insert
     # from the duplicate check to the insert, one upload of these files read this way at a time: the same
     # file sent twice at once is one flight (the second waits, then finds the first), never two
-    async with state.uploads.hold(key):
-        existing = await run_in_threadpool(state.library.find_duplicate, form.inputs(), form.load_params(),
+    async with state.uploads.hold(Library.upload_key(shas, form.load_params(), form.strip_location)):
+        existing = await run_in_threadpool(state.library.find_duplicate, shas, form.load_params(),
                                            form.strip_location)
         if existing is not None:
             # already in the library (same sha256, read the same way): the stored flight, not a copy
@@ -135,6 +136,7 @@ async def upload_flight(request: Request, state: State) -> NumericJSONResponse:
             keep_originals=not form.strip_location,
             location_stripped=form.strip_location,
             place=place,
+            shas=shas,
         )
     return NumericJSONResponse({"flight": row, "summary": summary, "duplicate": False}, status_code=201,
                                headers={"Location": f"/api/flights/{row['id']}"})

@@ -18,7 +18,7 @@ from homewind.api.openapi import bearer
 from homewind.api.runner import disconnected
 from homewind.api.schemas import ERROR_RESPONSES
 from homewind.api.state import State
-from homewind.api.storage import Library, reading_key
+from homewind.api.storage import Library
 from homewind.errors import NotFound
 from homewind.flight import Flight
 from homewind.service.replay import replay as replay_bundle
@@ -33,28 +33,15 @@ REPLAY_BODY = Body(description="a bundle with its `result` (the dashboard's and 
 def library_loader(library: Library):
     """A ``load(record, where)`` for :func:`homewind.service.replay.replay` over the stored flights."""
 
-    def same(row: dict, rec: dict) -> bool:
-        # "read the same way" as the duplicate rule has it (storage.reading_key): an option at its default
-        # counts as absent, so a CLI bundle (clock_offset_s 0, no orientuv) finds the upload of its file
-        # (orientuv "std") and a bundled sample
-        if row["sha256"] != rec.get("sha256"):
-            return False
-        stripped = bool(row["location_stripped"])
-        if stripped != bool(rec.get("location_stripped")):
-            return False
-        has_anemometer = bool((rec.get("sha256") or {}).get("anemometer"))
-        return (reading_key(library.get_load_params(row["id"]), has_anemometer, stripped)
-                == reading_key(rec.get("load_params") or {}, has_anemometer, stripped))
-
     def load(rec: dict, where: str) -> Flight:
-        rows = library.list_rows()
-        fid = rec.get("flight_id")
-        pick = next((r for r in rows if r["id"] == fid and same(r, rec)), None)
-        pick = pick or next((r for r in rows if same(r, rec)), None)
+        # the duplicate rule finds it (an option at its default counts as absent, so a CLI bundle finds the
+        # upload of its file); the bundle's own flight first, when it is still here and the same
+        sha = rec.get("sha256") or {}
+        pick = library.find_duplicate(sha, rec.get("load_params") or {}, bool(rec.get("location_stripped")),
+                                      prefer=rec.get("flight_id"))
         if pick is None:
-            sha = (rec.get("sha256") or {}).get("log", "?")
-            raise NotFound(f"{where}: no flight in this library is {echo(rec.get('name'))} (log sha256 {sha[:12]}…, "
-                           "loaded with the same options); upload it, then replay")
+            raise NotFound(f"{where}: no flight in this library is {echo(rec.get('name'))} (log sha256 "
+                           f"{sha.get('log', '?')[:12]}…, loaded with the same options); upload it, then replay")
         return library.load_flight(pick["id"])
 
     return load
