@@ -35,6 +35,12 @@ def sample_file(name: str, role: str = "log") -> bytes:
     return (SAMPLES / name / ("flight.csv" if role == "log" else "anemometer.txt")).read_bytes()
 
 
+def sample_variant(name: str, salt: int = 0) -> bytes:
+    """A bundled sample's log as other bytes, the same flight: CRLF line ends plus ``salt`` blank lines at the end,
+    so a test's upload is no duplicate of another test's (pick a ``salt`` of your own)."""
+    return sample_file(name).replace(b"\n", b"\r\n") + b"\r\n" * salt
+
+
 @pytest.fixture(scope="session")
 def sample_library(tmp_path_factory) -> Path:
     """A data dir holding the bundled samples (built once; copy it, never write to it)."""

@@ -16,7 +16,7 @@ import pytest
 from homewind import __version__
 from homewind.api.app import PLOTLY_JS
 from homewind.core.geo import latlon_to_north_east
-from tests.api.conftest import sample_file, sample_ids
+from tests.api.conftest import sample_file, sample_ids, sample_variant
 from tests.conftest import REPO, run_async
 
 # One draw of the deterministic "paper" preset keeps each analysis well under a second.
@@ -372,7 +372,7 @@ def test_the_same_file_uploaded_at_once_is_one_flight(lib_client):
     """The REST trial: ten parallel uploads of one new file made ten flights. Now one 201, nine 200s naming it."""
     import threading
 
-    data = sample_file("steady").replace(b"\n", b"\r\n") + b"\r\n" * 7   # bytes no other test uploads
+    data = sample_variant("steady", 7)
     before = len(lib_client.get("/api/flights").json()["flights"])
     answers, gate = [], threading.Barrier(10)
 
@@ -404,7 +404,7 @@ def test_a_flight_deleted_while_its_evaluation_runs_is_still_in_that_evaluation(
 
     ids = []
     for name in ("steady", "gusty", "survey"):
-        variant = sample_file(name).replace(b"\n", b"\r\n") + b"\r\n" * 11   # bytes no other test uploads
+        variant = sample_variant(name, 11)
         r = lib_client.post("/api/flights", files={"log": (f"{name}-del.csv", variant)})
         assert r.status_code in (200, 201), r.text
         ids.append(r.json()["flight"]["id"])

@@ -15,6 +15,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import pytest
 
+from tests.api.conftest import sample_variant
 from tests.conftest import SAMPLES
 from tests.e2e.helpers import open_flight, wait_idle, wait_ready
 
@@ -26,7 +27,7 @@ QUERY = "preset=paper&methods=replay,wpm,triangle&draws=5&seed=4"
 
 def _variant(sample: str) -> bytes:
     """A sample's log with CRLF line ends: the same flight, other bytes (no other test uploads these)."""
-    return (SAMPLES / sample / "flight.csv").read_bytes().replace(b"\n", b"\r\n")
+    return sample_variant(sample)
 
 
 def _uploads(server) -> dict[str, dict]:
