@@ -86,7 +86,8 @@ def test_rows_show_when_what_and_how_far_and_sort_and_filter(page):
     page.click("button[data-sort=distance]")
     page.click("button[data-sort=distance]")   # ascending
     page.fill("#flight-filter", "a")
-    params = parse_qs(urlsplit(page.url.replace("#/library", "")).query)
+    # the page's own location (page.url follows history.replaceState a moment later)
+    params = parse_qs(urlsplit(page.evaluate("location.hash").replace("#/library", "")).query)
     assert params["sort"] == ["distance"] and params["dir"] == ["asc"] and params["q"] == ["a"]
     shown = _rows(page)
     page.reload()
@@ -97,7 +98,7 @@ def test_rows_show_when_what_and_how_far_and_sort_and_filter(page):
     wait_ready(page, "flight")
     page.go_back()
     wait_ready(page, "library")
-    assert _rows(page) == shown and "q=a" in page.url
+    assert _rows(page) == shown and "q=a" in page.evaluate("location.hash")
 
 
 def test_a_file_already_in_the_library_links_to_it(page, tmp_path):
