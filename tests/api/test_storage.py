@@ -256,3 +256,14 @@ def test_raw_record_version_survives_the_round_trip(tmp_path):
     assert lib.load_flight(row["id"]).record_version == 8
     assert lib.get_summary(row["id"])["flight"]["record_version"] == 8
     lib.close()
+
+
+def test_a_flight_deleted_while_it_is_read_is_not_found_not_an_error(tmp_path, calm):
+    """The soak's 500: a rescue read the row, a DELETE removed the row and then the arrays, the rescue's read
+    of the arrays failed with FileNotFoundError. The same moment, made by hand: the row there, the file gone."""
+    lib = Library(tmp_path, cache_size=0).open()
+    row = _add(lib, calm)
+    (lib.flights_dir / f"{row['id']}.npz").unlink()   # what delete_flight does right after the row
+    with pytest.raises(NotFound) as exc:
+        lib.load_flight(row["id"])
+    assert row["id"] in str(exc.value)

@@ -459,8 +459,11 @@ class Library:
 
     def _read_arrays(self, r: sqlite3.Row) -> Flight:
         meta = json.loads(r["meta"])
-        with np.load(self.flights_dir / f"{r['id']}.npz", allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in npz.files}
+        try:
+            with np.load(self.flights_dir / f"{r['id']}.npz", allow_pickle=False) as npz:
+                arrays = {k: npz[k] for k in npz.files}
+        except FileNotFoundError:  # deleted between reading its row and its arrays (a DELETE racing a read)
+            raise NotFound(f"no flight with id {echo(r['id'])}") from None
         am = meta.get("airflow_meta")
         start = meta.get("start_utc")
         return Flight(
